@@ -1,3 +1,6 @@
+# Debian's tinygltf is a shared library built with its stb image support (README.Debian).
+find_package(TinyGLTF REQUIRED)
+
 add_library(terrascope_core
   allocator_tuning.cpp
   batch_source.hpp
@@ -5,6 +8,7 @@ add_library(terrascope_core
   error.cpp
   flag_map.cpp
   geodesy.cpp
+  gltf_export.cpp
   kitti_calibration.cpp
   kitti_oxts.cpp
   kitti_raw_reader.cpp
@@ -27,8 +31,10 @@ add_library(terrascope_core
   sim/vehicle.cpp
   sim/world.cpp
   sim/world_layout.cpp
+  terrain_ply.cpp
   text_parse.cpp
   timestamp.cpp
+  top_view.cpp
   velodyne_decoder.cpp
   velodyne_packet.cpp
 )
@@ -36,5 +42,5 @@ add_library(terrascope::core ALIAS terrascope_core)
 target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrascope_core
   PUBLIC Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP)
+  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF)
 terrascope_set_warnings(terrascope_core)

@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(TinyGLTF REQUIRED)  # test_exports reads the .glb back
 include(GoogleTest)
 
 # Where the shared real-sensor data would be (a fresh clone has none: those tests skip).
@@ -19,13 +20,15 @@ add_executable(terrascope_core_tests
   unit/test_sim_source.cpp
   unit/test_recording.cpp
   unit/test_outputs.cpp
+  unit/test_exports.cpp
   unit/test_nmea.cpp
   unit/test_pcap.cpp
   unit/test_velodyne_decoder.cpp
   unit/test_velodyne_packet.cpp
   unit/test_velodyne_real_captures.cpp
 )
-target_link_libraries(terrascope_core_tests PRIVATE terrascope_core GTest::gtest_main opencv_imgcodecs)
+target_link_libraries(terrascope_core_tests PRIVATE terrascope_core GTest::gtest_main opencv_imgcodecs
+  TinyGLTF::TinyGLTF)
 target_compile_definitions(terrascope_core_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_core_tests)
 gtest_discover_tests(terrascope_core_tests DISCOVERY_TIMEOUT 60)
