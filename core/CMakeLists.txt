@@ -7,8 +7,12 @@ add_library(terrascope_core
   calibration.cpp
   error.cpp
   flag_map.cpp
+  ground_mesh.cpp
+  ground_eval.cpp
+  ground_segmentation.cpp
   geodesy.cpp
   gltf_export.cpp
+  image_colorizer.cpp
   kitti_calibration.cpp
   kitti_oxts.cpp
   kitti_raw_reader.cpp
@@ -32,11 +36,13 @@ add_library(terrascope_core
   sim/world.cpp
   sim/world_layout.cpp
   terrain_ply.cpp
+  terrain_builder.cpp
   text_parse.cpp
   timestamp.cpp
   top_view.cpp
   velodyne_decoder.cpp
   velodyne_packet.cpp
+  voxel_map.cpp
 )
 add_library(terrascope::core ALIAS terrascope_core)
 target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})

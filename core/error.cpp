@@ -15,6 +15,7 @@ std::string_view to_string(WarningKind kind) {
     case WarningKind::kTruncated: return "truncated";
     case WarningKind::kIgnoredPacket: return "ignored packet";
     case WarningKind::kPacketLoss: return "packet loss";
+    case WarningKind::kUnusableImage: return "unusable image";
     case WarningKind::kCount: break;
   }
   return "unknown";

@@ -50,6 +50,7 @@ enum class WarningKind : std::uint8_t {
   kTruncated,         // a record, frame or file cut short; the part that is there is dropped
   kIgnoredPacket,     // a captured frame that is not ours (not UDP/IPv4, a fragment, another port)
   kPacketLoss,        // a gap in packet times longer than the sensor's packet period
+  kUnusableImage,     // an image that is empty, of the wrong size, from an unknown camera or without a pose
   kCount
 };
 

@@ -167,7 +167,7 @@ bool FlagMap::test_and_set(const VoxelKey& k) {
 }
 
 void FlagMap::insert(std::span<const LidarPoint> points, const Eigen::Isometry3d& T_world_lidar,
-                     std::int64_t stamp_ns, std::vector<NewVoxel>& out) {
+                     std::int64_t stamp_ns, std::vector<NewVoxel>& out, std::uint32_t first_point_index) {
   // Eq. 1 relative to L_0 and already in voxel units: u = (R·p + L − L_0)/μ + (w, d, h), so
   // that Eq. 2's floor(x'/μ + w) is a truncation of u.x and the window test is 0 ≤ u < 2w.
   const double mu = config_.voxel_size_m;
@@ -248,6 +248,7 @@ void FlagMap::insert(std::span<const LidarPoint> points, const Eigen::Isometry3d
       nv.y_m = static_cast<float>(L0.y() + uy * mu);
       nv.z_m = static_cast<float>(L0.z() + uz * mu);
       nv.intensity = p[j].intensity;
+      nv.point_index = first_point_index + static_cast<std::uint32_t>(first + j);
       nv.stamp_ns = stamp_ns;
     }
   }

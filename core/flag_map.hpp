@@ -72,8 +72,9 @@ class FlagMap {
 
   // Eq. 1 + Eq. 2 for a run of points measured at one instant: transforms each point by
   // T_world_lidar, registers it, and appends the points that open a new voxel to `out`.
+  // `first_point_index` is the index of points[0] in its batch (NewVoxel::point_index).
   void insert(std::span<const LidarPoint> points, const Eigen::Isometry3d& T_world_lidar,
-              std::int64_t stamp_ns, std::vector<NewVoxel>& out);
+              std::int64_t stamp_ns, std::vector<NewVoxel>& out, std::uint32_t first_point_index = 0);
 
   // Moves L_0 to `new_center`, clearing the bits of every voxel that leaves the window.
   void recenter(const VoxelKey& new_center);

@@ -23,7 +23,8 @@ struct NewVoxel {
   float y_m = 0.0F;
   float z_m = 0.0F;
   float intensity = 0.0F;
-  std::int64_t stamp_ns = 0;  // time of the firing that measured it
+  std::uint32_t point_index = 0;  // index of that point in its batch's LiDAR points
+  std::int64_t stamp_ns = 0;      // time of the firing that measured it
 };
 
 }  // namespace terrascope

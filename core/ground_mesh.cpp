@@ -1,0 +1,211 @@
+#include "core/ground_mesh.hpp"
+
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace terrascope {
+namespace {
+
+constexpr float kHole = std::numeric_limits<float>::quiet_NaN();
+constexpr auto kCells = static_cast<std::size_t>(kNodeCellCount);
+
+}  // namespace
+
+GroundNode::GroundNode(NodeKey k)
+    : key(k),
+      height_m(kCells, kHole),
+      top_key_z(kCells, kNoVoxel),
+      first_seen_ns(kCells, 0),
+      rgb(kCells, {0, 0, 0}),
+      color_quality(kCells, 0) {}
+
+GroundMesh::GroundMesh(GroundMeshConfig config) : config_(config) {}
+
+GroundNode& GroundMesh::add(const ColoredVoxel& v) {
+  const CellKey c{v.key.x, v.key.y};
+  const NodeKey k = node_of(c);
+  auto [it, created] = nodes_.try_emplace(k, k);
+  GroundNode& node = it->second;
+  if (created) node.created_ns = v.stamp_ns;
+  const auto i = static_cast<std::size_t>(cell_index_in_node(c));
+  if (node.top_key_z[i] == GroundNode::kNoVoxel) {
+    ++node.measured_cells;
+    node.first_seen_ns[i] = v.stamp_ns;
+    node.top_key_z[i] = v.key.z;
+    node.height_m[i] = v.z_m;
+  } else if (v.key.z > node.top_key_z[i] || (v.key.z == node.top_key_z[i] && v.z_m > node.height_m[i])) {
+    node.top_key_z[i] = v.key.z;  // the vertex follows the top ground voxel of its cell
+    node.height_m[i] = v.z_m;
+  }
+  if (v.color_quality > node.color_quality[i]) {
+    node.rgb[i] = {v.r, v.g, v.b};
+    node.color_quality[i] = v.color_quality;
+  }
+  node.voxels.push_back(v);
+  mark_changed(node);
+  return node;
+}
+
+void GroundMesh::offer_color(CellKey c, std::array<std::uint8_t, 3> rgb, std::uint8_t quality) {
+  GroundNode* node = find(node_of(c));
+  if (node == nullptr) return;
+  const auto i = static_cast<std::size_t>(cell_index_in_node(c));
+  if (quality <= node->color_quality[i]) return;
+  node->rgb[i] = rgb;
+  node->color_quality[i] = quality;
+  mark_changed(*node);
+}
+
+void GroundMesh::mark_changed(GroundNode& node) {
+  ++node.revision;
+  if (!node.dirty) {
+    node.dirty = true;
+    dirty_.push_back(node.key);
+  }
+}
+
+std::optional<float> GroundMesh::height(CellKey c) const {
+  const GroundNode* node = find(node_of(c));
+  if (node == nullptr) return std::nullopt;
+  const float h = node->height_m[static_cast<std::size_t>(cell_index_in_node(c))];
+  if (std::isnan(h)) return std::nullopt;
+  return h;
+}
+
+std::optional<float> GroundMesh::filled_height(CellKey c) const {
+  if (const auto h = height(c)) return h;
+  const int reach = config_.max_gap_fill_cells;
+  if (reach <= 0) return std::nullopt;
+  // Along each axis: the nearest measured cell on either side; the gap between them is the
+  // number of holes, and only gaps of at most `reach` holes are bridged.
+  float sum = 0.0F;
+  int axes = 0;
+  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+    std::optional<float> before, after;
+    int a = 1, b = 1;
+    for (; a <= reach && !before; ++a) before = height({c.x - a * dx, c.y - a * dy});
+    for (; b <= reach && !after; ++b) after = height({c.x + b * dx, c.y + b * dy});
+    if (!before || !after) continue;
+    const int da = a - 1, db = b - 1;  // distances to the two measured cells
+    if (da + db - 1 > reach) continue;
+    sum += *before + (*after - *before) * static_cast<float>(da) / static_cast<float>(da + db);
+    ++axes;
+  }
+  if (axes == 0) return std::nullopt;
+  return sum / static_cast<float>(axes);
+}
+
+std::optional<std::array<std::uint8_t, 4>> GroundMesh::color(CellKey c) const {
+  const GroundNode* node = find(node_of(c));
+  if (node == nullptr) return std::nullopt;
+  const auto i = static_cast<std::size_t>(cell_index_in_node(c));
+  if (node->color_quality[i] == 0) return std::nullopt;
+  return std::array<std::uint8_t, 4>{node->rgb[i][0], node->rgb[i][1], node->rgb[i][2], 255};
+}
+
+const GroundNode* GroundMesh::find(NodeKey k) const {
+  const auto it = nodes_.find(k);
+  return it == nodes_.end() ? nullptr : &it->second;
+}
+
+GroundNode* GroundMesh::find(NodeKey k) {
+  const auto it = nodes_.find(k);
+  return it == nodes_.end() ? nullptr : &it->second;
+}
+
+std::vector<NodeKey> GroundMesh::take_dirty() {
+  for (const NodeKey& k : dirty_) nodes_.at(k).dirty = false;
+  return std::exchange(dirty_, {});
+}
+
+Eigen::Vector2f GroundMesh::cell_center_m(CellKey c) const {
+  const double mu = config_.cell_size_m;
+  return {static_cast<float>((c.x + 0.5) * mu), static_cast<float>((c.y + 0.5) * mu)};
+}
+
+CellKey GroundMesh::cell_of(float x_m, float y_m) const {
+  const double mu = config_.cell_size_m;
+  return {static_cast<std::int32_t>(std::floor(static_cast<double>(x_m) / mu)),
+          static_cast<std::int32_t>(std::floor(static_cast<double>(y_m) / mu))};
+}
+
+std::optional<std::array<std::uint8_t, 4>> GroundMesh::vertex_color(CellKey c) const {
+  if (const auto rgba = color(c)) return rgba;
+  // A gap-filled or not-yet-colored vertex borrows the color of an adjacent vertex.
+  for (const auto& [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+    if (const auto rgba = color({c.x + dx, c.y + dy})) return rgba;
+  }
+  return std::nullopt;
+}
+
+NodeMesh GroundMesh::build_mesh(NodeKey k) const {
+  NodeMesh mesh;
+  mesh.key = k;
+  if (find(k) == nullptr) return mesh;
+  // The node's cells plus one row and column of its +x / +y neighbours: the strip between
+  // nodes belongs to the node on the lower side and uses both nodes' border vertices.
+  constexpr int kSide = kNodeCells + 1;
+  const CellKey origin = first_cell(k);
+  std::vector<float> h(static_cast<std::size_t>(kSide * kSide), kHole);
+  for (int ly = 0; ly < kSide; ++ly) {
+    for (int lx = 0; lx < kSide; ++lx) {
+      if (const auto z = filled_height({origin.x + lx, origin.y + ly}))
+        h[static_cast<std::size_t>(ly * kSide + lx)] = *z;
+    }
+  }
+  std::vector<std::int32_t> vertex(h.size(), -1);
+  auto id = [&](int lx, int ly) -> std::uint32_t {
+    const auto i = static_cast<std::size_t>(ly * kSide + lx);
+    if (vertex[i] < 0) {
+      const CellKey c{origin.x + lx, origin.y + ly};
+      vertex[i] = static_cast<std::int32_t>(mesh.positions_m.size());
+      const Eigen::Vector2f xy = cell_center_m(c);
+      mesh.positions_m.emplace_back(xy.x(), xy.y(), h[i]);
+      mesh.colors.push_back(vertex_color(c).value_or(std::array<std::uint8_t, 4>{0, 0, 0, 0}));
+      mesh.cell_x.push_back(c.x);
+      mesh.cell_y.push_back(c.y);
+    }
+    return static_cast<std::uint32_t>(vertex[i]);
+  };
+  auto tri = [&](int ax, int ay, int bx, int by, int cx, int cy) {
+    mesh.indices.push_back(id(ax, ay));
+    mesh.indices.push_back(id(bx, by));
+    mesh.indices.push_back(id(cx, cy));
+  };
+  auto at = [&](int lx, int ly) { return h[static_cast<std::size_t>(ly * kSide + lx)]; };
+  for (int ly = 0; ly < kNodeCells; ++ly) {
+    for (int lx = 0; lx < kNodeCells; ++lx) {
+      const float a = at(lx, ly), b = at(lx + 1, ly), c = at(lx, ly + 1), d = at(lx + 1, ly + 1);
+      const bool ha = !std::isnan(a), hb = !std::isnan(b), hc = !std::isnan(c), hd = !std::isnan(d);
+      const int present = ha + hb + hc + hd;
+      if (present == 4) {
+        // Split along the diagonal with the smaller height difference (follows kerbs).
+        if (std::abs(a - d) <= std::abs(b - c)) {
+          tri(lx, ly, lx + 1, ly, lx + 1, ly + 1);
+          tri(lx, ly, lx + 1, ly + 1, lx, ly + 1);
+        } else {
+          tri(lx, ly, lx + 1, ly, lx, ly + 1);
+          tri(lx + 1, ly, lx + 1, ly + 1, lx, ly + 1);
+        }
+      } else if (present == 3) {
+        if (!ha) tri(lx + 1, ly, lx + 1, ly + 1, lx, ly + 1);
+        if (!hb) tri(lx, ly, lx + 1, ly + 1, lx, ly + 1);
+        if (!hc) tri(lx, ly, lx + 1, ly, lx + 1, ly + 1);
+        if (!hd) tri(lx, ly, lx + 1, ly, lx, ly + 1);
+      }
+    }
+  }
+  return mesh;
+}
+
+std::size_t GroundMesh::memory_bytes() const {
+  constexpr std::size_t kPerCell = sizeof(float) + sizeof(std::int32_t) + sizeof(std::int64_t) + 3 + 1;
+  std::size_t bytes = 0;
+  for (const auto& [key, node] : nodes_) {
+    bytes += sizeof(GroundNode) + kCells * kPerCell + node.voxels.capacity() * sizeof(ColoredVoxel);
+  }
+  return bytes;
+}
+
+}  // namespace terrascope

@@ -1,0 +1,97 @@
+#pragma once
+// The MDB (paper §3.4, ARCHITECTURE.md §4): the ground as a grid of nodes of 128 × 128 cells.
+// Each cell owns one vertex whose height is the top ground voxel in the cell; cells never seen
+// are holes. The mesh joins vertex centres; the strip between two nodes is drawn from both
+// nodes' border vertices (by the node on the lower-x / lower-y side), so neighbours meet
+// without cracks.
+
+#include <array>
+#include <climits>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/node_key.hpp"
+#include "core/voxel_map.hpp"
+
+namespace terrascope {
+
+inline constexpr int kNodeCellCount = kNodeCells * kNodeCells;
+
+struct GroundMeshConfig {
+  double cell_size_m = 0.1;    // the voxel size
+  int max_gap_fill_cells = 2;  // holes up to this wide between measured vertices are filled
+};
+
+struct GroundNode {
+  NodeKey key;
+  // Per cell, row-major (y outer), index cell_index_in_node().
+  std::vector<float> height_m;                   // NaN: hole
+  std::vector<std::int32_t> top_key_z;           // voxel key z of the top ground voxel
+  std::vector<std::int64_t> first_seen_ns;       // when the cell got its first ground voxel
+  std::vector<std::array<std::uint8_t, 3>> rgb;  // color-mesh vertex color (RGB)
+  std::vector<std::uint8_t> color_quality;       // 0: no color yet
+  std::vector<ColoredVoxel> voxels;              // every ground voxel of the node (for stores, exports)
+  int measured_cells = 0;
+  std::int64_t created_ns = 0;
+  std::uint64_t revision = 0;  // increases with every change
+  bool dirty = false;          // changed since GroundMesh::take_dirty() last listed it
+
+  explicit GroundNode(NodeKey k);
+  bool measured(int cell) const { return top_key_z[static_cast<std::size_t>(cell)] != kNoVoxel; }
+  static constexpr std::int32_t kNoVoxel = INT32_MIN;
+};
+
+// One node's triangle mesh for display and export: its own vertices and the border vertices of
+// its +x, +y and +x+y neighbours that close the strip between them.
+struct NodeMesh {
+  NodeKey key;
+  std::vector<Eigen::Vector3f> positions_m;         // world ENU
+  std::vector<std::array<std::uint8_t, 4>> colors;  // RGBA; A = 0 where no camera saw the vertex
+  std::vector<std::uint32_t> indices;               // triangles, counter-clockwise seen from +z
+  std::vector<std::int32_t> cell_x, cell_y;         // the global cell of each vertex
+};
+
+class GroundMesh {
+ public:
+  explicit GroundMesh(GroundMeshConfig config = {});
+
+  // Registers a ground voxel: creates its node if needed, raises the cell's vertex when the
+  // voxel is the cell's new top. Returns the node.
+  GroundNode& add(const ColoredVoxel& v);
+  // Offers a color observation for a cell's vertex; kept if better than the one it has.
+  void offer_color(CellKey c, std::array<std::uint8_t, 3> rgb, std::uint8_t quality);
+
+  // The measured height of a cell, or nothing for a hole / a cell outside every node.
+  std::optional<float> height(CellKey c) const;
+  // The measured height, or one interpolated across a gap of at most max_gap_fill_cells
+  // between measured cells along x or y (never further).
+  std::optional<float> filled_height(CellKey c) const;
+  std::optional<std::array<std::uint8_t, 4>> color(CellKey c) const;  // A = 255
+  // The color a mesh vertex shows: its own, else an adjacent vertex's (gap-filled vertices).
+  std::optional<std::array<std::uint8_t, 4>> vertex_color(CellKey c) const;
+
+  const GroundNode* find(NodeKey k) const;
+  GroundNode* find(NodeKey k);
+  const std::unordered_map<NodeKey, GroundNode, NodeKeyHash>& nodes() const { return nodes_; }
+  std::vector<NodeKey> take_dirty();  // nodes changed since the last call
+  // For code that edits a node's arrays directly: bumps its revision and lists it as dirty.
+  void mark_changed(GroundNode& node);
+
+  NodeMesh build_mesh(NodeKey k) const;
+  Eigen::Vector2f cell_center_m(CellKey c) const;
+  CellKey cell_of(float x_m, float y_m) const;
+  const GroundMeshConfig& config() const { return config_; }
+  std::size_t memory_bytes() const;
+
+ private:
+  GroundMeshConfig config_;
+  std::unordered_map<NodeKey, GroundNode, NodeKeyHash> nodes_;
+  std::vector<NodeKey> dirty_;
+};
+
+}  // namespace terrascope

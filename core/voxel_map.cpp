@@ -1,0 +1,41 @@
+#include "core/voxel_map.hpp"
+
+#include <utility>
+
+namespace terrascope {
+
+void VoxelMap::add(const ColoredVoxel& v) {
+  const NodeKey k = node_of(v.key);
+  auto [it, created] = chunks_.try_emplace(k);
+  VoxelChunk& chunk = it->second;
+  if (created) chunk.key = k;
+  if (!chunk.dirty) {
+    chunk.dirty = true;
+    dirty_.push_back(k);
+  }
+  chunk.voxels.push_back(v);
+  ++chunk.revision;
+  ++size_;
+}
+
+void VoxelMap::add(std::span<const ColoredVoxel> voxels) {
+  for (const ColoredVoxel& v : voxels) add(v);
+}
+
+const VoxelChunk* VoxelMap::find(NodeKey k) const {
+  const auto it = chunks_.find(k);
+  return it == chunks_.end() ? nullptr : &it->second;
+}
+
+std::vector<NodeKey> VoxelMap::take_dirty() {
+  for (const NodeKey& k : dirty_) chunks_.at(k).dirty = false;
+  return std::exchange(dirty_, {});
+}
+
+std::size_t VoxelMap::memory_bytes() const {
+  std::size_t bytes = chunks_.size() * (sizeof(VoxelChunk) + sizeof(NodeKey) + 2 * sizeof(void*));
+  for (const auto& [key, chunk] : chunks_) bytes += chunk.voxels.capacity() * sizeof(ColoredVoxel);
+  return bytes;
+}
+
+}  // namespace terrascope
