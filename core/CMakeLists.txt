@@ -22,6 +22,7 @@ add_library(terrascope_core
   pcap_writer.cpp
   ply_writer.cpp
   pose.cpp
+  pose_sanity.cpp
   registration.cpp
   registration_run.cpp
   run_summary.cpp

@@ -1,9 +1,11 @@
 #pragma once
-// The registration stage: navigation → poses (Eq. 1), LiDAR points → flag map (Eq. 2) →
-// new voxels. One call per SensorBatch, in time order.
+// The registration stage: navigation → sanity check → poses (Eq. 1), LiDAR points → flag map
+// (Eq. 2) → new voxels. One call per SensorBatch, in time order.
 
 #include <cstdint>
+#include <deque>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -11,6 +13,7 @@
 #include "core/flag_map.hpp"
 #include "core/geodesy.hpp"
 #include "core/pose.hpp"
+#include "core/pose_sanity.hpp"
 #include "core/sensor_batch.hpp"
 #include "core/voxel_key.hpp"
 
@@ -19,18 +22,36 @@ namespace terrascope {
 struct RegistrationConfig {
   FlagMapConfig flag_map;
   TrajectoryConfig trajectory;
+  PoseSanityConfig sanity;         // glitched navigation samples never become poses
   std::optional<Geodetic> anchor;  // the world origin; the first navigation fix when unset
 };
+
+// Why a batch registered nothing. Its firings take poses interpolated between the accepted
+// navigation samples around them; when a rejected sample lies between those, the poses span
+// a glitch of unknown extent and the points would be smeared into the map. At the edges of a
+// glitch, within one sample period: a batch whose last firings come before the glitch's
+// first sample is registered (those poses extrapolate from good samples), and one whose first
+// firings come before the first good sample after a glitch is rejected.
+enum class BatchRejection : std::uint8_t {
+  kNone,
+  kNavRejectedInWindow,  // a sample between the first and last firing was rejected
+  kNavRejectedAcross,    // the poses interpolate across rejected samples just outside
+};
+
+std::string_view to_string(BatchRejection r);
 
 struct BatchRegistration {
   std::size_t index = 0;
   std::int64_t stamp_ns = 0;
   std::size_t points_sensed = 0;
   std::size_t points_without_pose = 0;  // firings the trajectory could not place
-  FlagMapCounters counters;             // this batch's share of the flag map counters
-  std::vector<NewVoxel> voxels;         // the voxels this batch opened
-  std::optional<Eigen::Isometry3d> T_world_lidar;  // at the batch time
-  double elapsed_ms = 0.0;              // transform + flag map, wall clock
+  bool rejected = false;                // nothing registered: see BatchRejection
+  BatchRejection rejection = BatchRejection::kNone;
+  std::size_t points_rejected = 0;                 // the points of a rejected batch
+  FlagMapCounters counters;                        // this batch's share of the flag map counters
+  std::vector<NewVoxel> voxels;                    // the voxels this batch opened
+  std::optional<Eigen::Isometry3d> T_world_lidar;  // at the batch time; empty when rejected
+  double elapsed_ms = 0.0;                         // transform + flag map, wall clock
 };
 
 class Registration {
@@ -43,16 +64,30 @@ class Registration {
   const Trajectory& trajectory() const { return trajectory_; }
   // The world frame; empty until the anchor is known.
   const std::optional<LocalTangentPlane>& world() const { return world_; }
+  // Samples the trajectory refused (not finite).
   std::size_t nav_rejected() const { return nav_rejected_; }
+  // The sanity check's counts (zero when it is disabled), and the batches it stopped.
+  std::size_t nav_samples_rejected() const { return sanity_.rejected(); }
+  std::size_t nav_resyncs() const { return sanity_.resyncs(); }
+  std::size_t batches_rejected() const { return batches_rejected_; }
 
  private:
+  struct NavVerdictAt {
+    std::int64_t stamp_ns;
+    bool accepted;
+  };
   void ingest_nav(const std::vector<NavSample>& nav);
+  BatchRejection judge_window(std::int64_t first_ns, std::int64_t last_ns) const;
 
   RegistrationConfig config_;
   FlagMap flag_map_;
   Trajectory trajectory_;
   std::optional<LocalTangentPlane> world_;
+  PoseSanity sanity_;
+  std::deque<NavVerdictAt> nav_verdicts_;  // recent samples judged by the sanity check
+  std::optional<std::int64_t> last_nav_stamp_ns_;
   std::size_t nav_rejected_ = 0;
+  std::size_t batches_rejected_ = 0;
   bool centred_ = false;
 };
 

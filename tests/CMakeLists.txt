@@ -10,6 +10,7 @@ add_executable(terrascope_core_tests
   unit/test_flag_map_shift.cpp
   unit/test_geodesy.cpp
   unit/test_pose.cpp
+  unit/test_pose_sanity.cpp
   unit/test_bounded_queue.cpp
   unit/test_text_formats.cpp
   unit/test_kitti_bad_input.cpp
