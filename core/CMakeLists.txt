@@ -4,6 +4,7 @@ find_package(TinyGLTF REQUIRED)
 add_library(terrascope_core
   allocator_tuning.cpp
   batch_source.hpp
+  build_summary.cpp
   calibration.cpp
   error.cpp
   flag_map.cpp
@@ -36,6 +37,7 @@ add_library(terrascope_core
   sim/vehicle.cpp
   sim/world.cpp
   sim/world_layout.cpp
+  terrain_pipeline.cpp
   terrain_ply.cpp
   terrain_builder.cpp
   text_parse.cpp

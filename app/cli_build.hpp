@@ -1,0 +1,30 @@
+#pragma once
+// `terrascope-cli build`: the terrain pipeline over a log — registration, ground segmentation,
+// PDB and MDB — with per-batch stage timings, the exports (voxels.ply, ground.glb), a
+// summary.json and optionally a top-view image.
+
+#include <cstdint>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace terrascope::cli {
+
+struct BuildArgs {
+  std::string input;            // KITTI raw drive directory or simulator recording
+  double sim_seconds = 0.0;     // > 0: the simulated robot in-process instead
+  double camera_rate_hz = 2.0;  // simulator cameras
+  std::uint64_t seed = 1;       // simulator world and navigation
+  std::string out_dir;
+  std::string top_view_path;
+  std::string method = "local";  // local | paper
+  bool no_color = false;
+  bool quiet = false;
+};
+
+void add_build_command(CLI::App& app, BuildArgs& args);
+int run_build(const BuildArgs& args);
+
+}  // namespace terrascope::cli

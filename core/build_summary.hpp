@@ -1,0 +1,50 @@
+#pragma once
+// What `build` reports: totals of the terrain pipeline, the median time of every stage per
+// batch and the real-time factor (log time over wall time).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/terrain_pipeline.hpp"
+
+namespace terrascope {
+
+struct StageTimes {
+  std::vector<double> read_ms, registration_ms, segmentation_ms, color_ms, pdb_ms, mdb_ms, color_mesh_ms;
+};
+
+struct BuildSummary {
+  std::string source;
+  std::size_t frames = 0;
+  std::uint64_t points_sensed = 0;
+  std::uint64_t voxels_registered = 0;
+  std::uint64_t redundant_points = 0;
+  std::uint64_t points_outside_window = 0;
+  std::uint64_t points_without_pose = 0;
+  std::uint64_t ground_voxels = 0;
+  std::uint64_t nonground_voxels = 0;
+  std::uint64_t colored_voxels = 0;
+  std::uint64_t images_used = 0;
+  std::uint64_t images_skipped = 0;
+  std::size_t batches_rejected = 0;
+  std::size_t batches_dropped = 0;
+  std::size_t batches_empty = 0;  // no points at all
+  std::size_t nodes = 0;
+  std::size_t ground_cells = 0;  // MDB vertices measured
+  std::size_t warnings = 0;
+  double log_duration_s = 0.0;
+  double wall_s = 0.0;
+  StageTimes times;
+  std::int64_t first_stamp_ns = 0;
+
+  void add(const BatchReport& report);
+  double real_time_factor() const { return wall_s > 0.0 ? log_duration_s / wall_s : 0.0; }
+  std::string to_json() const;
+  std::string to_text() const;
+};
+
+std::string format_build_line(const BatchReport& report, std::int64_t first_stamp_ns);
+double median(std::vector<double> values);
+
+}  // namespace terrascope

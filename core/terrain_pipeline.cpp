@@ -1,0 +1,119 @@
+#include "core/terrain_pipeline.hpp"
+
+#include <chrono>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "core/bounded_queue.hpp"
+
+namespace terrascope {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+struct ReadBatch {
+  SensorBatch batch;
+  double read_ms = 0.0;
+};
+
+// The first exception of any stage; later ones are consequences.
+class FirstError {
+ public:
+  void capture() {
+    const std::lock_guard lock(mutex_);
+    if (!error_) error_ = std::current_exception();
+  }
+  void rethrow() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::exception_ptr error_;
+};
+
+}  // namespace
+
+TerrainPipeline::TerrainPipeline(BatchSource& source, PipelineConfig config)
+    : source_(source), config_(config), registration_(config.registration), terrain_(config.terrain) {}
+
+PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)>& on_batch) {
+  const auto t_start = Clock::now();
+  const OverflowPolicy policy =
+      config_.mode == SourceMode::kLive ? OverflowPolicy::kDropOldest : OverflowPolicy::kBlock;
+  BoundedQueue<ReadBatch> batches(config_.queue_capacity, policy);
+  BoundedQueue<BatchReport> reports(64);  // small records; lossless
+  FirstError error;
+  std::size_t count = source_.size();
+  if (config_.max_batches > 0) count = std::min(count, config_.max_batches);
+
+  std::thread source_thread([&] {
+    try {
+      for (std::size_t i = 0; i < count && !stop_.load(); ++i) {
+        const auto t0 = Clock::now();
+        ReadBatch item{source_.read(i), 0.0};
+        item.read_ms = ms_between(t0, Clock::now());
+        if (!batches.push(std::move(item))) break;
+      }
+    } catch (...) {
+      error.capture();
+    }
+    batches.close();
+  });
+
+  std::thread terrain_thread([&] {
+    try {
+      while (auto item = batches.pop()) {
+        const SensorBatch& batch = item->batch;
+        BatchReport report;
+        report.index = batch.index;
+        report.stamp_ns = batch.stamp_ns;
+        report.read_ms = item->read_ms;
+        const BatchRegistration r = registration_.process(batch);
+        report.points_sensed = r.points_sensed;
+        report.points_without_pose = r.points_without_pose;
+        report.points_rejected = r.points_rejected;
+        report.rejected = r.rejected;
+        report.counters = r.counters;
+        report.registration_ms = r.elapsed_ms;
+        report.terrain = terrain_.add(batch, r, registration_.trajectory(), &diagnostics_);
+        if (!reports.push(std::move(report))) break;
+      }
+    } catch (...) {
+      error.capture();
+      stop_.store(true);
+      batches.close();
+    }
+    reports.close();
+  });
+
+  PipelineTotals totals;
+  while (auto report = reports.pop()) {
+    ++totals.batches;
+    totals.batches_rejected += report->rejected ? 1U : 0U;
+    if (on_batch) {
+      try {
+        on_batch(*report);
+      } catch (...) {
+        error.capture();
+        stop_.store(true);
+        batches.close();
+        reports.close();
+      }
+    }
+  }
+  source_thread.join();
+  terrain_thread.join();
+  totals.batches_dropped = batches.dropped();
+  totals.queue_high_water = batches.high_water();
+  totals.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  error.rethrow();
+  return totals;
+}
+
+}  // namespace terrascope
