@@ -1,0 +1,144 @@
+// The threaded pipeline: lossless playback, drop-oldest live input (counted, never a stall),
+// bad batches that are reported while processing goes on, and errors that reach the caller.
+
+#include <atomic>
+#include <memory>
+#include <stdexcept>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "core/terrain_pipeline.hpp"
+
+namespace terrascope {
+namespace {
+
+enum class Kind { kGround, kEmpty, kFarAway };
+
+// A robot standing still at a fixed fix; each batch is a 10 m disc of ground 1.8 m below the
+// LiDAR (or nothing, or points 5 km away), 0.1 s apart.
+class ScriptedSource final : public BatchSource {
+ public:
+  explicit ScriptedSource(std::vector<Kind> script)
+      : script_(std::move(script)), rig_(std::make_shared<RigCalibration>()) {}
+
+  std::string name() const override { return "scripted"; }
+  std::size_t size() const override { return script_.size(); }
+  std::int64_t stamp_ns(std::size_t i) const override { return static_cast<std::int64_t>(i) * 100'000'000; }
+  std::shared_ptr<const RigCalibration> rig() const override { return rig_; }
+  const Diagnostics& diagnostics() const override { return diagnostics_; }
+
+  SensorBatch read(std::size_t i) override {
+    if (throw_at_ && i == *throw_at_) throw IoError("scripted: batch " + std::to_string(i) + " is unreadable");
+    SensorBatch b;
+    b.index = i;
+    b.stamp_ns = stamp_ns(i);
+    b.rig = rig_;
+    for (const std::int64_t dt : {-50'000'000L, 0L, 50'000'000L}) {
+      NavSample n;
+      n.stamp_ns = b.stamp_ns + dt;
+      n.lat_deg = 37.5, n.lon_deg = 127.0, n.alt_m = 40.0;
+      b.nav.push_back(n);
+    }
+    const float offset = script_[i] == Kind::kFarAway ? 5000.0F : 0.0F;
+    if (script_[i] != Kind::kEmpty) {
+      // Each batch shifts the disc by a fraction of a voxel so later batches still open voxels.
+      const float shift = 0.013F * static_cast<float>(i % 7);
+      for (float y = -10; y < 10; y += 0.1F) {
+        for (float x = -10; x < 10; x += 0.1F) b.lidar.points.push_back({x + offset + shift, y + shift, -1.8F, 0.5F});
+      }
+      b.lidar.firings.push_back({b.stamp_ns, 0, static_cast<std::uint32_t>(b.lidar.points.size())});
+    }
+    reads_.fetch_add(1);
+    return b;
+  }
+
+  std::optional<std::size_t> throw_at_;
+  std::atomic<std::size_t> reads_{0};
+
+ private:
+  std::vector<Kind> script_;
+  std::shared_ptr<RigCalibration> rig_;
+  Diagnostics diagnostics_;
+};
+
+TEST(TerrainPipeline, PlaybackIsLosslessAndInOrder) {
+  ScriptedSource source(std::vector<Kind>(30, Kind::kGround));
+  PipelineConfig config;
+  config.queue_capacity = 2;
+  TerrainPipeline pipeline(source, config);
+  std::vector<std::size_t> seen;
+  const PipelineTotals totals = pipeline.run([&](const BatchReport& r) { seen.push_back(r.index); });
+  ASSERT_EQ(seen.size(), 30U);
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], i);
+  EXPECT_EQ(totals.batches, 30U);
+  EXPECT_EQ(totals.batches_dropped, 0U);
+  EXPECT_LE(totals.queue_high_water, 2U);
+  EXPECT_GT(pipeline.terrain().mdb().nodes().size(), 0U);
+}
+
+TEST(TerrainPipeline, LiveInputDropsTheOldestWhenTheTerrainStageLags) {
+  // The consumer holds the first report until the source has read everything: the terrain
+  // stage stalls behind the full report queue, and the live queue must drop instead of
+  // stalling the source.
+  constexpr std::size_t kBatches = 300;
+  ScriptedSource source(std::vector<Kind>(kBatches, Kind::kEmpty));
+  PipelineConfig config;
+  config.mode = SourceMode::kLive;
+  config.queue_capacity = 3;
+  TerrainPipeline pipeline(source, config);
+  std::size_t reports = 0;
+  std::size_t last_index = 0;
+  bool in_order = true;
+  const PipelineTotals totals = pipeline.run([&](const BatchReport& r) {
+    if (reports == 0) {
+      while (source.reads_.load() < kBatches) std::this_thread::yield();
+    }
+    in_order = in_order && (reports == 0 || r.index > last_index);
+    last_index = r.index;
+    ++reports;
+  });
+  EXPECT_EQ(source.reads_.load(), kBatches);  // the source never stalled
+  EXPECT_GT(totals.batches_dropped, 0U);
+  EXPECT_EQ(reports + totals.batches_dropped, kBatches);  // every batch is processed or counted
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(last_index, kBatches - 1);  // the newest batch survives
+}
+
+TEST(TerrainPipeline, EmptyAndOutOfWindowBatchesAreReportedAndProcessingGoesOn) {
+  ScriptedSource source({Kind::kGround, Kind::kEmpty, Kind::kFarAway, Kind::kGround});
+  TerrainPipeline pipeline(source, PipelineConfig{});
+  std::vector<BatchReport> reports;
+  pipeline.run([&](const BatchReport& r) { reports.push_back(r); });
+  ASSERT_EQ(reports.size(), 4U);
+  EXPECT_GT(reports[0].counters.new_voxels, 0U);
+  EXPECT_EQ(reports[1].points_sensed, 0U);
+  EXPECT_EQ(reports[1].counters.new_voxels, 0U);
+  EXPECT_EQ(reports[2].counters.points_outside, reports[2].points_sensed);  // 5 km away: outside the window
+  EXPECT_EQ(reports[2].counters.new_voxels, 0U);
+  EXPECT_GT(reports[3].counters.new_voxels, 0U);  // and the next batch maps again
+  EXPECT_GT(reports[0].terrain.ground, 0U);
+}
+
+TEST(TerrainPipeline, ASourceErrorReachesTheCallerAfterTheBatchesBeforeIt) {
+  ScriptedSource source(std::vector<Kind>(10, Kind::kGround));
+  source.throw_at_ = 4;
+  TerrainPipeline pipeline(source, PipelineConfig{});
+  std::size_t reports = 0;
+  EXPECT_THROW(pipeline.run([&](const BatchReport&) { ++reports; }), IoError);
+  EXPECT_EQ(reports, 4U);
+}
+
+TEST(TerrainPipeline, StopEndsARunEarly) {
+  ScriptedSource source(std::vector<Kind>(200, Kind::kEmpty));
+  TerrainPipeline pipeline(source, PipelineConfig{});
+  std::size_t reports = 0;
+  pipeline.run([&](const BatchReport&) {
+    if (++reports == 5) pipeline.stop();
+  });
+  EXPECT_GE(reports, 5U);
+  EXPECT_LT(reports, 200U);
+}
+
+}  // namespace
+}  // namespace terrascope
