@@ -19,6 +19,7 @@ void add_eval_ground_command(CLI::App& app, EvalGroundArgs& args) {
   cmd->add_option("--drive", args.drive, "default, hilly or all")->check(CLI::IsMember({"default", "hilly", "all"}));
   cmd->add_option("--seed", args.seed, "World and navigation seed (1: the tuning seed)");
   cmd->add_option("--json", args.json_path, "Also write the scores as JSON");
+  cmd->add_flag("-v,--verbose", args.verbose, "Also print the errors by SemanticKITTI class");
 }
 
 int run_eval_ground(const EvalGroundArgs& args) {
@@ -29,6 +30,7 @@ int run_eval_ground(const EvalGroundArgs& args) {
   methods[1].method = GroundMethod::kLocalHistogram;
   const char* names[] = {"paper (global histogram)", "local histogram"};
   const GroundSegmentationConfig defaults;
+  const bool verbose = args.verbose;
 
   nlohmann::json json = nlohmann::json::array();
   std::printf("%-8s %-5s %-26s %9s %9s %9s %12s %10s\n", "drive", "seed", "method", "precision", "recall", "F1",
@@ -46,6 +48,13 @@ int run_eval_ground(const EvalGroundArgs& args) {
       std::printf("%-8s %-5llu %-26s %9.2f %9.2f %9.2f %12zu %10.3f%s\n", drive.c_str(),
                   static_cast<unsigned long long>(args.seed), names[m], s.precision(), s.recall(), s.f1(), voxels,
                   s.segmentation_ms_median, is_default ? "  (default)" : "");
+      std::string errors = "          false ground by class:";
+      for (const auto& [label, n] : s.false_ground_by_label)
+        errors += " " + std::to_string(label) + ":" + std::to_string(n);
+      errors += "; missed ground by class:";
+      for (const auto& [label, n] : s.missed_ground_by_label)
+        errors += " " + std::to_string(label) + ":" + std::to_string(n);
+      if (verbose) std::printf("%s\n", errors.c_str());
       json.push_back({{"drive", drive},
                       {"seed", args.seed},
                       {"seconds", args.seconds},

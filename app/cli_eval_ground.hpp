@@ -17,6 +17,7 @@ struct EvalGroundArgs {
   std::string drive = "all";  // default | hilly | all
   std::uint64_t seed = 1;     // world and navigation seed
   std::string json_path;
+  bool verbose = false;
 };
 
 void add_eval_ground_command(CLI::App& app, EvalGroundArgs& args);

@@ -75,8 +75,8 @@ std::vector<GroundScores> evaluate_ground(BatchSource& source, const LabelSource
         const bool ground = is_ground_label((*truth)[p]);
         const bool said_ground = classes[j] == VoxelClass::kGround;
         if (ground && said_ground) ++sc.true_ground;
-        if (ground && !said_ground) ++sc.missed_ground;
-        if (!ground && said_ground) ++sc.false_ground;
+        if (ground && !said_ground) ++sc.missed_ground, ++sc.missed_ground_by_label[(*truth)[p]];
+        if (!ground && said_ground) ++sc.false_ground, ++sc.false_ground_by_label[(*truth)[p]];
         if (!ground && !said_ground) ++sc.true_nonground;
       }
     }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -24,7 +25,9 @@ struct GroundScores {
   std::size_t false_ground = 0;   // nonground classified ground
   std::size_t missed_ground = 0;  // ground classified nonground
   std::size_t true_nonground = 0;
-  std::size_t unlabeled = 0;  // voxels whose batch had no labels
+  std::size_t unlabeled = 0;                                    // voxels whose batch had no labels
+  std::map<std::uint16_t, std::size_t> false_ground_by_label;   // which nonground classes were called ground
+  std::map<std::uint16_t, std::size_t> missed_ground_by_label;  // which ground classes were missed
   double segmentation_ms_median = 0.0;
   std::size_t batches = 0;
 

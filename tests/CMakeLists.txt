@@ -25,6 +25,7 @@ add_executable(terrascope_core_tests
   unit/test_exports.cpp
   unit/test_ground_mesh.cpp
   unit/test_ground_segmentation.cpp
+  unit/test_ground_accuracy.cpp
   unit/test_terrain_builder.cpp
   unit/test_terrain_pipeline.cpp
   unit/test_nmea.cpp

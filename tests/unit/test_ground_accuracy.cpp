@@ -1,0 +1,49 @@
+// Ground segmentation accuracy against the simulator's per-point labels on the fixed 60 s
+// drives (core/sim/drives.hpp), the same runs as `terrascope-cli eval-ground` and the README.
+// Thresholds sit a little below what was measured (README), so a regression fails.
+
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/ground_eval.hpp"
+#include "core/sim/drives.hpp"
+
+namespace terrascope {
+namespace {
+
+std::vector<GroundScores> evaluate(const std::string& drive) {
+  sim::SimConfig config = *sim::standard_drive(drive, 1, 60.0);
+  config.render_cameras = false;
+  sim::SimSource source(config);
+  std::vector<GroundSegmentationConfig> methods(2);
+  methods[0].method = GroundMethod::kGlobalHistogram;
+  methods[1].method = GroundMethod::kLocalHistogram;
+  return evaluate_ground(
+      source, [&](std::size_t) { return std::optional(source.truth().labels); }, RegistrationConfig{}, methods);
+}
+
+TEST(GroundAccuracy, DefaultDrive) {
+  const std::vector<GroundScores> s = evaluate("default");
+  // Measured at seed 1: paper 85.68 / 94.44 / 89.85, local 95.09 / 99.84 / 97.41.
+  EXPECT_EQ(s[1].unlabeled, 0U);
+  EXPECT_GT(s[1].precision(), 94.5);
+  EXPECT_GT(s[1].recall(), 99.5);
+  EXPECT_GT(s[1].f1(), 97.0);
+  EXPECT_GT(s[0].f1(), 89.0);
+  EXPECT_GT(s[1].f1(), s[0].f1() + 5.0);
+}
+
+TEST(GroundAccuracy, HillyDrive) {
+  const std::vector<GroundScores> s = evaluate("hilly");
+  // Measured at seed 1: paper 78.33 / 93.62 / 85.30, local 95.57 / 96.93 / 96.25.
+  EXPECT_GT(s[1].precision(), 95.0);
+  EXPECT_GT(s[1].recall(), 96.3);
+  EXPECT_GT(s[1].f1(), 95.8);
+  EXPECT_GT(s[0].f1(), 84.5);
+  EXPECT_GT(s[1].f1(), s[0].f1() + 8.0);
+}
+
+}  // namespace
+}  // namespace terrascope
