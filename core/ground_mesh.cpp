@@ -25,9 +25,12 @@ GroundMesh::GroundMesh(GroundMeshConfig config) : config_(config) {}
 GroundNode& GroundMesh::add(const ColoredVoxel& v) {
   const CellKey c{v.key.x, v.key.y};
   const NodeKey k = node_of(c);
-  auto [it, created] = nodes_.try_emplace(k, k);
-  GroundNode& node = it->second;
-  if (created) node.created_ns = v.stamp_ns;
+  if (last_ == nullptr || last_->key != k) {  // consecutive voxels mostly share a node
+    auto [it, created] = nodes_.try_emplace(k, k);
+    if (created) it->second.created_ns = v.stamp_ns;
+    last_ = &it->second;
+  }
+  GroundNode& node = *last_;
   const auto i = static_cast<std::size_t>(cell_index_in_node(c));
   if (node.top_key_z[i] == GroundNode::kNoVoxel) {
     ++node.measured_cells;

@@ -90,8 +90,9 @@ class GroundMesh {
 
  private:
   GroundMeshConfig config_;
-  std::unordered_map<NodeKey, GroundNode, NodeKeyHash> nodes_;
+  std::unordered_map<NodeKey, GroundNode, NodeKeyHash> nodes_;  // node addresses are stable
   std::vector<NodeKey> dirty_;
+  GroundNode* last_ = nullptr;  // the node add() touched last
 };
 
 }  // namespace terrascope

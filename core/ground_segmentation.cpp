@@ -1,13 +1,13 @@
 #include "core/ground_segmentation.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <optional>
 #include <string>
 
-#include <Eigen/Cholesky>
 
 #include "core/error.hpp"
 
@@ -33,12 +33,16 @@ class PlaneFit {
   int count() const { return n_; }
   std::optional<Plane> solve(double ridge, double max_slope) const {
     if (n_ == 0) return std::nullopt;
-    Eigen::Matrix3d m;
-    m << n_, sx_, sy_, sx_, sxx_ + ridge, sxy_, sy_, sxy_, syy_ + ridge;
-    const Eigen::Vector3d x = m.ldlt().solve(Eigen::Vector3d(sz_, sxz_, syz_));
-    if (!x.allFinite()) return std::nullopt;
-    Plane p{x[0], x[1], x[2]};
-    if (std::hypot(p.b, p.c) > max_slope) return std::nullopt;
+    // The symmetric 3×3 normal equations by Cramer's rule (cofactors of [n sx sy; sx sxx sxy; sy sxy syy]).
+    const double n = n_, a = sxx_ + ridge, b = sxy_, c = syy_ + ridge;
+    const double c00 = a * c - b * b, c01 = sy_ * b - sx_ * c, c02 = sx_ * b - sy_ * a;
+    const double det = n * c00 + sx_ * c01 + sy_ * c02;
+    if (!(std::abs(det) > 1e-12)) return std::nullopt;
+    const double c11 = n * c - sy_ * sy_, c12 = sx_ * sy_ - n * b, c22 = n * a - sx_ * sx_;
+    Plane p{(c00 * sz_ + c01 * sxz_ + c02 * syz_) / det, (c01 * sz_ + c11 * sxz_ + c12 * syz_) / det,
+            (c02 * sz_ + c12 * sxz_ + c22 * syz_) / det};
+    if (!std::isfinite(p.a) || !std::isfinite(p.b) || !std::isfinite(p.c)) return std::nullopt;
+    if (p.b * p.b + p.c * p.c > max_slope * max_slope) return std::nullopt;
     return p;
   }
 
@@ -47,7 +51,10 @@ class PlaneFit {
   int n_ = 0;
 };
 
-Eigen::Vector3d position(const NewVoxel& v) { return Eigen::Vector3f(v.x_m, v.y_m, v.z_m).cast<double>(); }
+template <typename V>
+Eigen::Vector3d position(const V& v) {
+  return {static_cast<double>(v.x_m), static_cast<double>(v.y_m), static_cast<double>(v.z_m)};
+}
 
 constexpr int kMdbStride = 4;   // every other MDB cell per axis is plenty for a patch plane
 constexpr double kRidge = 0.1;  // m²: like a few points 1 m away that say "level"
@@ -119,6 +126,8 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
                                      const GroundMesh* mdb, std::vector<VoxelClass>& out, SegmentationStats& stats) {
   const double mu = config_.voxel_size_m;
   const std::int32_t P = config_.patch_cells;
+  const int shift = std::countr_zero(static_cast<unsigned>(P));  // P divides 128: a power of two
+  const auto patch = [shift](std::int32_t cell) { return cell >> shift; };  // floor division
   const double patch_m = P * mu;
   const double max_slope = std::tan(config_.max_slope_deg * std::numbers::pi / 180.0);
 
@@ -127,7 +136,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   std::int32_t px0 = std::numeric_limits<std::int32_t>::max(), py0 = px0;
   std::int32_t px1 = std::numeric_limits<std::int32_t>::min(), py1 = px1;
   for (const NewVoxel& v : voxels) {
-    const std::int32_t px = floor_div(v.key.x, P), py = floor_div(v.key.y, P);
+    const std::int32_t px = patch(v.key.x), py = patch(v.key.y);
     px0 = std::min(px0, px), px1 = std::max(px1, px);
     py0 = std::min(py0, py), py1 = std::max(py1, py);
   }
@@ -140,7 +149,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   }
   const auto cells = static_cast<std::size_t>(gw * gh);
   auto patch_of = [&](const NewVoxel& v) {
-    return static_cast<std::size_t>((floor_div(v.key.y, P) - py0) * gw + (floor_div(v.key.x, P) - px0));
+    return static_cast<std::size_t>((patch(v.key.y) - py0) * gw + (patch(v.key.x) - px0));
   };
   patch_begin_.assign(cells + 1, 0);
   for (const NewVoxel& v : voxels) ++patch_begin_[patch_of(v) + 1];
@@ -149,6 +158,12 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   {
     std::vector<std::uint32_t> fill(patch_begin_.begin(), patch_begin_.end() - 1);
     for (std::size_t i = 0; i < voxels.size(); ++i) order_[fill[patch_of(voxels[i])]++] = static_cast<std::uint32_t>(i);
+  }
+  // The voxels in patch order, packed: the passes below stream through them.
+  sorted_.resize(voxels.size());
+  for (std::size_t j = 0; j < voxels.size(); ++j) {
+    const NewVoxel& v = voxels[order_[j]];
+    sorted_[j] = {v.x_m, v.y_m, v.z_m, v.key.z};
   }
   auto centre = [&](std::int64_t gx, std::int64_t gy) {
     return Eigen::Vector2d((static_cast<double>(gx + px0) + 0.5) * patch_m,
@@ -200,10 +215,10 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       if (b0 == b1) continue;
       with_voxels.push_back(static_cast<std::int64_t>(pi));
       std::int32_t zmin = std::numeric_limits<std::int32_t>::max();
-      for (std::uint32_t j = b0; j < b1; ++j) zmin = std::min(zmin, voxels[order_[j]].key.z);
+      for (std::uint32_t j = b0; j < b1; ++j) zmin = std::min(zmin, sorted_[j].key_z);
       hist.assign(66, 0);
       for (std::uint32_t j = b0; j < b1; ++j) {
-        const std::int32_t b = voxels[order_[j]].key.z - zmin;
+        const std::int32_t b = sorted_[j].key_z - zmin;
         if (b < 64) ++hist[static_cast<std::size_t>(b)];
       }
       std::int32_t seed = 0;
@@ -215,7 +230,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       const Eigen::Vector2d ctr = centre(gx, gy);
       PlaneFit fit;
       for (std::uint32_t j = b0; j < b1; ++j) {
-        const Eigen::Vector3d v = position(voxels[order_[j]]);
+        const Eigen::Vector3d v = position(sorted_[j]);
         if (v.z() < band_bottom || v.z() > band_top) continue;
         fit.add(v.x() - ctr.x(), v.y() - ctr.y(), v.z());
       }
@@ -226,7 +241,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       for (int pass = 0; pass < config_.refit_passes; ++pass) {
         PlaneFit refit;
         for (std::uint32_t j = b0; j < b1; ++j) {
-          const Eigen::Vector3d v = position(voxels[order_[j]]);
+          const Eigen::Vector3d v = position(sorted_[j]);
           const double r = v.z() - own->at(v.x() - ctr.x(), v.y() - ctr.y());
           if (r < -config_.refit_below_m || r > config_.refit_above_m) continue;
           refit.add(v.x() - ctr.x(), v.y() - ctr.y(), v.z());
@@ -288,7 +303,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     const Eigen::Vector2d ctr = centre(gx, gy);
     for (std::uint32_t j = patch_begin_[static_cast<std::size_t>(pi)];
          j < patch_begin_[static_cast<std::size_t>(pi) + 1]; ++j) {
-      const Eigen::Vector3d v = position(voxels[order_[j]]);
+      const Eigen::Vector3d v = position(sorted_[j]);
       if (v.z() <= p.surface->at(v.x() - ctr.x(), v.y() - ctr.y()) + config_.above_surface_m) {
         out[order_[j]] = VoxelClass::kGround;
       }

@@ -73,7 +73,12 @@ class GroundSegmenter {
 
   GroundSegmentationConfig config_;
   // Scratch reused across batches (no allocation per batch once warm).
-  std::vector<std::uint32_t> order_;
+  struct PackedVoxel {
+    float x_m, y_m, z_m;
+    std::int32_t key_z;
+  };
+  std::vector<std::uint32_t> order_;       // voxel indices in patch order
+  std::vector<PackedVoxel> sorted_;        // the voxels in that order
   std::vector<std::uint32_t> patch_begin_;
 };
 

@@ -6,9 +6,12 @@ namespace terrascope {
 
 void VoxelMap::add(const ColoredVoxel& v) {
   const NodeKey k = node_of(v.key);
-  auto [it, created] = chunks_.try_emplace(k);
-  VoxelChunk& chunk = it->second;
-  if (created) chunk.key = k;
+  if (last_ == nullptr || last_->key != k) {  // consecutive voxels mostly share a chunk
+    auto [it, created] = chunks_.try_emplace(k);
+    if (created) it->second.key = k;
+    last_ = &it->second;
+  }
+  VoxelChunk& chunk = *last_;
   if (!chunk.dirty) {
     chunk.dirty = true;
     dirty_.push_back(k);

@@ -51,6 +51,7 @@ class VoxelMap {
   std::unordered_map<NodeKey, VoxelChunk, NodeKeyHash> chunks_;
   std::vector<NodeKey> dirty_;
   std::size_t size_ = 0;
+  VoxelChunk* last_ = nullptr;  // the chunk add() touched last (addresses are stable)
 };
 
 }  // namespace terrascope

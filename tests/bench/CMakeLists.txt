@@ -26,3 +26,10 @@ target_link_libraries(terrascope_bench_sim PRIVATE terrascope_core benchmark::be
 terrascope_set_warnings(terrascope_bench_sim)
 add_test(NAME bench.sim_smoke COMMAND terrascope_bench_sim --benchmark_filter=lidar_rays --benchmark_min_time=0.01)
 set_tests_properties(bench.sim_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lidar_rays")
+
+add_executable(terrascope_bench_terrain bench_terrain.cpp kitti_bench_data.cpp)
+target_link_libraries(terrascope_bench_terrain PRIVATE terrascope_core benchmark::benchmark)
+target_compile_definitions(terrascope_bench_terrain PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
+terrascope_set_warnings(terrascope_bench_terrain)
+add_test(NAME bench.terrain_smoke COMMAND terrascope_bench_terrain --benchmark_filter=sim/paper --benchmark_min_time=0.01)
+set_tests_properties(bench.terrain_smoke PROPERTIES PASS_REGULAR_EXPRESSION "terrain/sim/paper")
