@@ -51,8 +51,7 @@ Eigen::Matrix3d attitude_on_ground(const Eigen::Vector3d& n, double heading_rad)
 bool Trajectory::append(std::int64_t stamp_ns, const Eigen::Isometry3d& T_world_imu) {
   if (!samples_.empty() && stamp_ns <= samples_.back().stamp_ns) return false;
   if (!T_world_imu.matrix().allFinite()) return false;
-  samples_.push_back({stamp_ns, Eigen::Quaterniond(T_world_imu.linear()).normalized(),
-                      T_world_imu.translation()});
+  samples_.push_back({stamp_ns, Eigen::Quaterniond(T_world_imu.linear()).normalized(), T_world_imu.translation()});
   while (samples_.size() > 2 && samples_.front().stamp_ns < stamp_ns - config_.keep_ns) {
     samples_.pop_front();
   }
@@ -83,6 +82,9 @@ std::optional<Eigen::Isometry3d> Trajectory::pose_at(std::int64_t stamp_ns) cons
   if (it == samples_.end()) --it;
   const Sample& a = *(it - 1);
   const Sample& b = *it;
+  if (stamp_ns > a.stamp_ns && stamp_ns < b.stamp_ns && b.stamp_ns - a.stamp_ns > config_.max_interpolation_gap_ns) {
+    return std::nullopt;
+  }
   const double s = static_cast<double>(stamp_ns - a.stamp_ns) / static_cast<double>(b.stamp_ns - a.stamp_ns);
   return blend(a, b, s);
 }

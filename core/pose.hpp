@@ -33,6 +33,9 @@ Eigen::Matrix3d attitude_on_ground(const Eigen::Vector3d& ground_normal, double 
 struct TrajectoryConfig {
   // How far past the first or last sample pose_at() may extrapolate (constant velocity).
   std::int64_t max_extrapolation_ns = 150'000'000;
+  // Two samples further apart than this are not interpolated between: a navigation dropout
+  // leaves the firings in it without a pose (counted) instead of smearing them along a chord.
+  std::int64_t max_interpolation_gap_ns = 300'000'000;
   // Samples older than this behind the newest are dropped, so memory stays bounded.
   std::int64_t keep_ns = 60'000'000'000;
 };

@@ -1,10 +1,10 @@
 // Eq. 1 and the OXTS attitude convention against transforms worked out by hand.
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "core/flag_map.hpp"
 #include "core/pose.hpp"
@@ -68,7 +68,7 @@ TEST(Pose, Eq1FullExtrinsicHandComputed) {
 }
 
 TEST(Trajectory, InterpolatesPositionLinearlyAndAttitudeBySlerp) {
-  Trajectory traj;
+  Trajectory traj(TrajectoryConfig{.max_interpolation_gap_ns = 2'000'000'000});
   Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
   b.linear() = attitude_from_oxts(0, 0, kPi / 2);
@@ -86,7 +86,7 @@ TEST(Trajectory, InterpolatesPositionLinearlyAndAttitudeBySlerp) {
 }
 
 TEST(Trajectory, ExtrapolatesOnlyWithinTheLimit) {
-  Trajectory traj(TrajectoryConfig{.max_extrapolation_ns = 100'000'000});
+  Trajectory traj(TrajectoryConfig{.max_extrapolation_ns = 100'000'000, .max_interpolation_gap_ns = 2'000'000'000});
   Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
   b.translation() = Eigen::Vector3d(1, 0, 0);  // 1 m/s east
@@ -98,6 +98,23 @@ TEST(Trajectory, ExtrapolatesOnlyWithinTheLimit) {
   EXPECT_NEAR(traj.pose_at(1'080'000'000)->translation().x(), 1.08, 1e-12);
   EXPECT_FALSE(traj.pose_at(-150'000'000));
   EXPECT_FALSE(traj.pose_at(1'200'000'000));
+}
+
+TEST(Trajectory, DoesNotInterpolateAcrossADropout) {
+  Trajectory traj;  // default: no interpolation across more than 0.3 s
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  traj.append(0, p);
+  p.translation().x() = 0.1;
+  traj.append(100'000'000, p);
+  p.translation().x() = 1.0;
+  traj.append(1'000'000'000, p);  // 0.9 s later: a dropout
+  ASSERT_TRUE(traj.pose_at(50'000'000));
+  EXPECT_NEAR(traj.pose_at(50'000'000)->translation().x(), 0.05, 1e-12);
+  EXPECT_FALSE(traj.pose_at(500'000'000));
+  EXPECT_FALSE(traj.pose_at(999'999'999));
+  ASSERT_TRUE(traj.pose_at(1'000'000'000));  // on a sample, and extrapolation beyond it, still work
+  EXPECT_TRUE(traj.pose_at(1'100'000'000));
+  EXPECT_TRUE(traj.pose_at(100'000'000));
 }
 
 TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {

@@ -47,8 +47,7 @@ cv::Mat uniform_image(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
 
 Trajectory still_trajectory() {
   Trajectory t;
-  t.append(0, Eigen::Isometry3d::Identity());
-  t.append(1'000'000'000, Eigen::Isometry3d::Identity());
+  for (std::int64_t ms = 0; ms <= 1000; ms += 100) t.append(ms * 1'000'000, Eigen::Isometry3d::Identity());
   return t;
 }
 
