@@ -8,17 +8,13 @@
 #include <optional>
 #include <string>
 
-
 #include "core/error.hpp"
 
 namespace terrascope {
 namespace {
 
 // z = a + b·dx + c·dy around a patch centre.
-struct Plane {
-  double a = 0.0, b = 0.0, c = 0.0;
-  double at(double dx, double dy) const { return a + b * dx + c * dy; }
-};
+using Plane = GroundSegmenter::Plane;
 
 // Least squares with a small ridge on the slopes, so that points along one LiDAR ring (a
 // line) give a plane tilted only along that line instead of an arbitrary one.
@@ -56,7 +52,12 @@ Eigen::Vector3d position(const V& v) {
   return {static_cast<double>(v.x_m), static_cast<double>(v.y_m), static_cast<double>(v.z_m)};
 }
 
-constexpr int kMdbStride = 4;   // every other MDB cell per axis is plenty for a patch plane
+constexpr std::size_t kMaxCachedPatches = 200'000;
+constexpr int kMdbStride = 4;
+
+std::uint64_t pack_patch(std::int64_t px, std::int64_t py) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(px)) << 32) | static_cast<std::uint32_t>(py);
+}  // every other MDB cell per axis is plenty for a patch plane
 constexpr double kRidge = 0.1;  // m²: like a few points 1 m away that say "level"
 
 struct Patch {
@@ -126,7 +127,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
                                      const GroundMesh* mdb, std::vector<VoxelClass>& out, SegmentationStats& stats) {
   const double mu = config_.voxel_size_m;
   const std::int32_t P = config_.patch_cells;
-  const int shift = std::countr_zero(static_cast<unsigned>(P));  // P divides 128: a power of two
+  const int shift = std::countr_zero(static_cast<unsigned>(P));             // P divides 128: a power of two
   const auto patch = [shift](std::int32_t cell) { return cell >> shift; };  // floor division
   const double patch_m = P * mu;
   const double max_slope = std::tan(config_.max_slope_deg * std::numbers::pi / 180.0);
@@ -173,13 +174,10 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   // 2. The MDB's ground in a patch: a plane through its measured vertices, refitted once
   //    without the vertices far from the first fit.
   std::vector<Patch> patches(cells);
-  auto mdb_surface = [&](std::int64_t gx, std::int64_t gy) -> const std::optional<Plane>& {
-    Patch& p = patches[static_cast<std::size_t>(gy * gw + gx)];
-    if (p.visited || mdb == nullptr) return p.surface;
-    p.visited = true;
+  auto fit_mdb = [&](std::int64_t gx, std::int64_t gy) -> std::optional<Plane> {
     const CellKey c0{static_cast<std::int32_t>((gx + px0) * P), static_cast<std::int32_t>((gy + py0) * P)};
     const GroundNode* node = mdb->find(node_of(c0));
-    if (node == nullptr) return p.surface;
+    if (node == nullptr) return std::optional<Plane>{};
     const Eigen::Vector2d ctr = centre(gx, gy);
     std::optional<Plane> plane;
     for (int pass = 0; pass < 2; ++pass) {
@@ -194,12 +192,27 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
           fit.add(dx, dy, h);
         }
       }
-      if (fit.count() * kMdbStride * kMdbStride < config_.min_mdb_cells) return p.surface;
+      if (fit.count() * kMdbStride * kMdbStride < config_.min_mdb_cells) return std::optional<Plane>{};
       plane = fit.solve(kRidge, max_slope);
-      if (!plane) return p.surface;
+      if (!plane) return std::optional<Plane>{};
     }
-    p.surface = plane;
-    p.trusted = true;
+    return plane;
+  };
+  auto mdb_surface = [&](std::int64_t gx, std::int64_t gy) -> const std::optional<Plane>& {
+    Patch& p = patches[static_cast<std::size_t>(gy * gw + gx)];
+    if (p.visited || mdb == nullptr) return p.surface;
+    p.visited = true;
+    // The MDB changes only where this segmenter sent ground voxels (those patches are
+    // forgotten at the end of each batch), so the plane of an untouched patch is reused.
+    const std::uint64_t key = pack_patch(gx + px0, gy + py0);
+    if (const auto hit = mdb_cache_.find(key); hit != mdb_cache_.end()) {
+      p.surface = hit->second;
+      p.trusted = p.surface.has_value();
+      return p.surface;
+    }
+    p.surface = fit_mdb(gx, gy);
+    p.trusted = p.surface.has_value();
+    mdb_cache_.emplace(key, p.surface);
     return p.surface;
   };
 
@@ -301,14 +314,18 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     const Patch& p = patches[static_cast<std::size_t>(pi)];
     const std::int64_t gx = pi % gw, gy = pi / gw;
     const Eigen::Vector2d ctr = centre(gx, gy);
+    bool ground_here = false;
     for (std::uint32_t j = patch_begin_[static_cast<std::size_t>(pi)];
          j < patch_begin_[static_cast<std::size_t>(pi) + 1]; ++j) {
       const Eigen::Vector3d v = position(sorted_[j]);
       if (v.z() <= p.surface->at(v.x() - ctr.x(), v.y() - ctr.y()) + config_.above_surface_m) {
         out[order_[j]] = VoxelClass::kGround;
+        ground_here = true;
       }
     }
+    if (ground_here) mdb_cache_.erase(pack_patch(gx + px0, gy + py0));
   }
+  if (mdb_cache_.size() > kMaxCachedPatches) mdb_cache_.clear();  // bounded: a long drive covers many patches
 }
 
 }  // namespace terrascope

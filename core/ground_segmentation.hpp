@@ -11,7 +11,9 @@
 //   ground under it) takes its neighbours' surface instead.
 
 #include <cstdint>
+#include <optional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -64,6 +66,14 @@ class GroundSegmenter {
                                    const GroundMesh* mdb, SegmentationStats* stats = nullptr);
 
   const GroundSegmentationConfig& config() const { return config_; }
+  // Forget what was learnt about the MDB (when the MDB was changed by someone else, e.g.
+  // nodes paged in from the store).
+  void forget_mdb() { mdb_cache_.clear(); }
+
+  struct Plane {  // z = a + b·dx + c·dy around a patch centre
+    double a = 0.0, b = 0.0, c = 0.0;
+    double at(double dx, double dy) const { return a + b * dx + c * dy; }
+  };
 
  private:
   void classify_global(std::span<const NewVoxel> voxels, const Eigen::Vector3d& sensor_world_m,
@@ -77,9 +87,10 @@ class GroundSegmenter {
     float x_m, y_m, z_m;
     std::int32_t key_z;
   };
-  std::vector<std::uint32_t> order_;       // voxel indices in patch order
-  std::vector<PackedVoxel> sorted_;        // the voxels in that order
+  std::vector<std::uint32_t> order_;  // voxel indices in patch order
+  std::vector<PackedVoxel> sorted_;   // the voxels in that order
   std::vector<std::uint32_t> patch_begin_;
+  std::unordered_map<std::uint64_t, std::optional<Plane>> mdb_cache_;  // MDB plane per patch
 };
 
 }  // namespace terrascope

@@ -4,12 +4,12 @@
 // Each iteration replays the whole drive through a fresh terrain stage (segmentation needs
 // the MDB the earlier batches built); counters give the mean and median per batch.
 
-#include <benchmark/benchmark.h>
-
 #include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <benchmark/benchmark.h>
 
 #include "core/allocator_tuning.hpp"
 #include "core/build_summary.hpp"
@@ -95,7 +95,9 @@ void replay(benchmark::State& state, const RecordedDrive* drive, GroundMethod me
   state.counters["seg_ms_mean"] = mean(seg);
   state.counters["pdb_mdb_ms_median"] = median(update);
   state.counters["pdb_mdb_ms_mean"] = mean(update);
-  const auto per_batch = [&](std::size_t n) { return seg.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(seg.size()); };
+  const auto per_batch = [&](std::size_t n) {
+    return seg.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(seg.size());
+  };
   state.counters["voxels_per_batch"] = per_batch(voxels);
   if (method == GroundMethod::kLocalHistogram) {
     state.counters["patches_per_batch"] = per_batch(patches);
