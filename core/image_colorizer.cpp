@@ -59,6 +59,7 @@ BatchViews::BatchViews(const SensorBatch& batch, const Trajectory& trajectory, D
     View view;
     view.P = (cam.K * T_cam_world.matrix().topRows<3>()).cast<float>();
     view.center_world_m = T_cam_world.inverse().translation().cast<float>();
+    view.forward_world = T_cam_world.linear().row(2).transpose().cast<float>();
     view.principal_px = Eigen::Vector2f(static_cast<float>(cam.K(0, 2)), static_cast<float>(cam.K(1, 2)));
     const float half_w = std::max(view.principal_px.x(), static_cast<float>(cam.width_px - 1) - view.principal_px.x());
     const float half_h = std::max(view.principal_px.y(), static_cast<float>(cam.height_px - 1) - view.principal_px.y());
@@ -92,6 +93,13 @@ std::vector<Eigen::Vector3f> BatchViews::centers_m() const {
   std::vector<Eigen::Vector3f> out;
   out.reserve(views_.size());
   for (const View& v : views_) out.push_back(v.center_world_m);
+  return out;
+}
+
+std::vector<Eigen::Vector3f> BatchViews::forwards() const {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(views_.size());
+  for (const View& v : views_) out.push_back(v.forward_world);
   return out;
 }
 

@@ -40,14 +40,16 @@ class BatchViews {
   std::size_t views() const { return views_.size(); }
   bool empty() const { return views_.empty(); }
   std::int64_t stamp_ns() const { return stamp_ns_; }  // the newest image's time
-  // The camera centres, for range culling.
+  // The camera centres and viewing directions (world), for range and frustum culling.
   std::vector<Eigen::Vector3f> centers_m() const;
+  std::vector<Eigen::Vector3f> forwards() const;
   std::size_t images_skipped() const { return skipped_; }
 
  private:
   struct View {
     Eigen::Matrix<float, 3, 4> P;  // K · T_cam_world
     Eigen::Vector3f center_world_m;
+    Eigen::Vector3f forward_world;  // the optical axis
     Eigen::Vector2f principal_px;
     float corner_radius_px = 1.0F;
     cv::Mat bgr;  // shares the batch's pixels

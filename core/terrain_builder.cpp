@@ -97,6 +97,7 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
 
 std::size_t TerrainBuilder::paint_color_mesh(const BatchViews& views) {
   const std::vector<Eigen::Vector3f> centers = views.centers_m();
+  const std::vector<Eigen::Vector3f> forwards = views.forwards();
   const auto range = static_cast<float>(config_.color_range_m);
   const auto node_m = static_cast<float>(kNodeCells * config_.mesh.cell_size_m);
   std::size_t painted = 0;
@@ -107,10 +108,20 @@ std::size_t TerrainBuilder::paint_color_mesh(const BatchViews& views) {
     GroundNode& node = *mdb_.find(key);
     // Skip nodes whose square lies farther than the range from every camera.
     const Eigen::Vector2f lo(static_cast<float>(key.x) * node_m, static_cast<float>(key.y) * node_m);
+    // …and nodes wholly behind every camera (in plan: all four corners behind its axis).
     bool near = false;
-    for (const Eigen::Vector3f& c : centers) {
-      const Eigen::Vector2f nearest = c.head<2>().cwiseMax(lo).cwiseMin(lo + Eigen::Vector2f::Constant(node_m));
-      near = near || (nearest - c.head<2>()).norm() <= range;
+    for (std::size_t v = 0; v < centers.size() && !near; ++v) {
+      const Eigen::Vector2f c = centers[v].head<2>();
+      const Eigen::Vector2f nearest = c.cwiseMax(lo).cwiseMin(lo + Eigen::Vector2f::Constant(node_m));
+      if ((nearest - c).norm() > range) continue;
+      const Eigen::Vector2f f = forwards[v].head<2>();
+      bool ahead = f.norm() < 0.1F;  // a camera looking (nearly) straight down: no plan test
+      for (const Eigen::Vector2f& corner :
+           {lo, Eigen::Vector2f(lo.x() + node_m, lo.y()), Eigen::Vector2f(lo.x(), lo.y() + node_m),
+            Eigen::Vector2f(lo.x() + node_m, lo.y() + node_m)}) {
+        ahead = ahead || f.dot(corner - c) > -3.0F;  // a margin for cameras pitched far down
+      }
+      near = ahead;
     }
     if (!near) continue;
     const CellKey origin = first_cell(key);
@@ -121,9 +132,12 @@ std::size_t TerrainBuilder::paint_color_mesh(const BatchViews& views) {
       const CellKey cell{origin.x + i % kNodeCells, origin.y + i / kNodeCells};
       const Eigen::Vector2f xy = mdb_.cell_center_m(cell);
       const Eigen::Vector3f p(xy.x(), xy.y(), node.height_m[u]);
-      bool in_range = false;
-      for (const Eigen::Vector3f& c : centers) in_range = in_range || (p - c).squaredNorm() <= range * range;
-      if (!in_range) continue;
+      bool in_view = false;  // within range and in front of some camera
+      for (std::size_t v = 0; v < centers.size() && !in_view; ++v) {
+        const Eigen::Vector3f d = p - centers[v];
+        in_view = d.squaredNorm() <= range * range && d.dot(forwards[v]) > 0.0F;
+      }
+      if (!in_view) continue;
       const auto view = views.best_view(p);
       if (!view || view->quality <= node.color_quality[u]) continue;
       node.rgb[u] = view->rgb;
