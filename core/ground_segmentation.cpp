@@ -1,6 +1,7 @@
 #include "core/ground_segmentation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -63,6 +64,8 @@ constexpr double kRidge = 0.1;  // m²: like a few points 1 m away that say "lev
 struct Patch {
   std::optional<Plane> surface;
   bool trusted = false;  // continues the MDB's ground
+  bool weak = false;     // its own surface rests on too few voxels to judge its neighbours by
+  int replaced_in = -1;  // the continuity sweep in which it took a neighbour's surface
   bool visited = false;  // MDB surface looked up
 };
 
@@ -237,16 +240,33 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       std::int32_t seed = 0;
       while (seed < 64 && hist[static_cast<std::size_t>(seed)] + hist[static_cast<std::size_t>(seed) + 1] < support)
         ++seed;
-      if (seed == 64) seed = 0;  // a sparse patch: its lowest voxel, left to the continuity test
+      const bool supported = seed < 64;
+      if (!supported) seed = 0;  // a sparse patch: its lowest voxel, left to the continuity test
       const double band_top = (zmin + seed) * mu + config_.fit_band_m;
       const double band_bottom = (zmin + seed) * mu;
       const Eigen::Vector2d ctr = centre(gx, gy);
+      // Where the MDB has ground here, it is the surface unless this batch's lowest layer
+      // lies clearly below it (then the batch's own plane decides, below).
+      const std::optional<Plane>& from_mdb = mdb_surface(gx, gy);
+      if (from_mdb) {
+        double lowest = std::numeric_limits<double>::infinity();
+        for (std::uint32_t j = b0; j < b1; ++j) {
+          const Eigen::Vector3d v = position(sorted_[j]);
+          if (v.z() > band_top) continue;
+          lowest = std::min(lowest, v.z() - from_mdb->at(v.x() - ctr.x(), v.y() - ctr.y()));
+        }
+        if (!(lowest < -config_.max_step_m)) {
+          ++stats.patches_from_mdb;
+          continue;
+        }
+      }
       PlaneFit fit;
       for (std::uint32_t j = b0; j < b1; ++j) {
         const Eigen::Vector3d v = position(sorted_[j]);
         if (v.z() < band_bottom || v.z() > band_top) continue;
         fit.add(v.x() - ctr.x(), v.y() - ctr.y(), v.z());
       }
+      const int fitted = fit.count();
       std::optional<Plane> own = fit.solve(kRidge, max_slope);
       if (!own) own = Plane{band_bottom + mu * 0.5, 0.0, 0.0};
       // Refit to the voxels near the first plane: on a slope the first band only holds the
@@ -264,13 +284,13 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
         own = better;
       }
 
-      const std::optional<Plane>& from_mdb = mdb_surface(gx, gy);
       Patch& p = patches[pi];
       if (from_mdb && !(own->a < from_mdb->a - config_.max_step_m)) {
         ++stats.patches_from_mdb;
       } else {
         p.surface = own;
         p.trusted = false;
+        p.weak = !supported || fitted < config_.min_support * 2;
       }
     }
   }
@@ -278,7 +298,9 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
 
   // 4. Continuity: a patch of this batch whose surface stands more than max_step above a
   //    neighbour's where they meet takes that neighbour's surface (a car roof or a canopy
-  //    seen without the ground under it). Two sweeps let a correction travel one more patch.
+  //    seen without the ground under it). A sparse neighbour counts only with a second
+  //    lower neighbour; a patch corrected in this sweep is no reference until the next, so a
+  //    wrong plane cannot run along a row. Two sweeps let a correction travel one more patch.
   for (int sweep = 0; sweep < 2; ++sweep) {
     for (const std::int64_t pi : with_voxels) {
       Patch& p = patches[static_cast<std::size_t>(pi)];
@@ -286,24 +308,32 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       const std::int64_t gx = pi % gw, gy = pi / gw;
       std::optional<Plane> best;  // the neighbour this patch rises most above
       double best_rise = 0.0;
+      bool best_weak = false;
+      int lower = 0;  // neighbours this patch rises above by more than the step
       for (std::int64_t ny = gy - 1; ny <= gy + 1; ++ny) {
         for (std::int64_t nx = gx - 1; nx <= gx + 1; ++nx) {
           if (nx == gx && ny == gy) continue;
           const Patch& n = patches[static_cast<std::size_t>(ny * gw + nx)];
+          if (n.replaced_in == sweep) continue;  // no chains within a sweep: one patch per sweep
           const std::optional<Plane>& s = n.surface ? n.surface : mdb_surface(nx, ny);
           if (!s) continue;
           // Compare the two surfaces where the patches meet (halfway between the centres),
           // so neither plane is extrapolated further than half a patch.
           const double dx = static_cast<double>(gx - nx) * patch_m, dy = static_cast<double>(gy - ny) * patch_m;
           const double rise = p.surface->at(-dx / 2, -dy / 2) - s->at(dx / 2, dy / 2);
+          if (rise > config_.max_step_m) ++lower;
           if (!best || rise > best_rise) {
             best = Plane{s->at(dx, dy), s->b, s->c};
             best_rise = rise;
+            best_weak = n.weak;
           }
         }
       }
-      if (best && best_rise > config_.max_step_m) {
+      // A sparse neighbour's plane may be anything (one stray return under the road): it is
+      // followed only when another neighbour agrees that this patch stands too high.
+      if (best && best_rise > config_.max_step_m && (!best_weak || lower >= 2)) {
         p.surface = best;
+        p.replaced_in = sweep;
         ++stats.patches_replaced;
       }
     }

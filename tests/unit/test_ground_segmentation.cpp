@@ -179,6 +179,27 @@ TEST(GroundSegmentation, TreeCanopyAndTrunkAreNotGround) {
   EXPECT_GT(o.nonground, 2000U);
 }
 
+TEST(GroundSegmentation, AStrayReturnBelowTheRoadDoesNotTakeTheGroundAroundIt) {
+  // A reflection 3 m under the road, alone in its patch: its neighbours must not follow it
+  // (on the KITTI sample such a patch once carried a wrong plane along whole rows of patches).
+  Scene s;
+  s.ground(-15, 15, -15, 15, [](double, double) { return 0.0; });
+  std::vector<NewVoxel> voxels;
+  std::vector<int> truth;
+  for (std::size_t i = 0; i < s.voxels.size(); ++i) {
+    // Empty the patch [4.8, 6.4) × [4.8, 6.4) but for the stray return.
+    if (s.voxels[i].x_m >= 4.8F && s.voxels[i].x_m < 6.4F && s.voxels[i].y_m >= 4.8F && s.voxels[i].y_m < 6.4F)
+      continue;
+    voxels.push_back(s.voxels[i]);
+    truth.push_back(s.truth[i]);
+  }
+  s.voxels = voxels;
+  s.truth = truth;
+  s.add(5.55, 5.55, -3.0, -1);
+  const Outcome o = score(s, classify(s, GroundMethod::kLocalHistogram));
+  EXPECT_EQ(o.ground_as_nonground, 0U);
+}
+
 TEST(GroundSegmentation, EmptyBatchAndBadConfig) {
   GroundSegmenter segmenter;
   SegmentationStats stats;
