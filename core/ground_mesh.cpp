@@ -9,16 +9,23 @@ namespace {
 
 constexpr float kHole = std::numeric_limits<float>::quiet_NaN();
 constexpr auto kCells = static_cast<std::size_t>(kNodeCellCount);
+constexpr std::size_t kInitialVoxels = 8192;  // a KITTI node gets ~5,000 ground voxels
 
 }  // namespace
 
 GroundNode::GroundNode(NodeKey k)
     : key(k),
-      height_m(kCells, kHole),
-      top_key_z(kCells, kNoVoxel),
-      first_seen_ns(kCells, 0),
-      rgb(kCells, {0, 0, 0}),
-      color_quality(kCells, 0) {}
+      height_m(std::make_unique_for_overwrite<float[]>(kCells)),
+      first_seen_ns(std::make_unique_for_overwrite<std::int64_t[]>(kCells)),
+      rgb(std::make_unique_for_overwrite<std::array<std::uint8_t, 3>[]>(kCells)),
+      color_quality(kCells, 0),
+      measured_bits(kCells / 64, 0) {
+  voxels.reserve(kInitialVoxels);  // address space only: pages are touched as voxels arrive
+}
+
+float GroundNode::height_or_nan(int cell) const {
+  return measured(cell) ? height_m[static_cast<std::size_t>(cell)] : kHole;
+}
 
 GroundMesh::GroundMesh(GroundMeshConfig config) : config_(config) {}
 
@@ -31,15 +38,15 @@ GroundNode& GroundMesh::add(const ColoredVoxel& v) {
     last_ = &it->second;
   }
   GroundNode& node = *last_;
-  const auto i = static_cast<std::size_t>(cell_index_in_node(c));
-  if (node.top_key_z[i] == GroundNode::kNoVoxel) {
+  const int cell = cell_index_in_node(c);
+  const auto i = static_cast<std::size_t>(cell);
+  if (!node.measured(cell)) {
     ++node.measured_cells;
+    node.measured_bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     node.first_seen_ns[i] = v.stamp_ns;
-    node.top_key_z[i] = v.key.z;
     node.height_m[i] = v.z_m;
-  } else if (v.key.z > node.top_key_z[i] || (v.key.z == node.top_key_z[i] && v.z_m > node.height_m[i])) {
-    node.top_key_z[i] = v.key.z;  // the vertex follows the top ground voxel of its cell
-    node.height_m[i] = v.z_m;
+  } else if (v.z_m > node.height_m[i]) {
+    node.height_m[i] = v.z_m;  // the vertex follows the top ground voxel of its cell
   }
   if (v.color_quality > node.color_quality[i]) {
     node.rgb[i] = {v.r, v.g, v.b};
@@ -71,9 +78,9 @@ void GroundMesh::mark_changed(GroundNode& node) {
 std::optional<float> GroundMesh::height(CellKey c) const {
   const GroundNode* node = find(node_of(c));
   if (node == nullptr) return std::nullopt;
-  const float h = node->height_m[static_cast<std::size_t>(cell_index_in_node(c))];
-  if (std::isnan(h)) return std::nullopt;
-  return h;
+  const int cell = cell_index_in_node(c);
+  if (!node->measured(cell)) return std::nullopt;
+  return node->height_m[static_cast<std::size_t>(cell)];
 }
 
 std::optional<float> GroundMesh::filled_height(CellKey c) const {
@@ -203,10 +210,10 @@ NodeMesh GroundMesh::build_mesh(NodeKey k) const {
 }
 
 std::size_t GroundMesh::memory_bytes() const {
-  constexpr std::size_t kPerCell = sizeof(float) + sizeof(std::int32_t) + sizeof(std::int64_t) + 3 + 1;
+  constexpr std::size_t kPerCell = sizeof(float) + sizeof(std::int64_t) + 3 + 1;
   std::size_t bytes = 0;
   for (const auto& [key, node] : nodes_) {
-    bytes += sizeof(GroundNode) + kCells * kPerCell + node.voxels.capacity() * sizeof(ColoredVoxel);
+    bytes += sizeof(GroundNode) + kCells * kPerCell + kCells / 8 + node.voxels.capacity() * sizeof(ColoredVoxel);
   }
   return bytes;
 }

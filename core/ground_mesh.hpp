@@ -6,8 +6,8 @@
 // without cracks.
 
 #include <array>
-#include <climits>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -29,21 +29,28 @@ struct GroundMeshConfig {
 
 struct GroundNode {
   NodeKey key;
-  // Per cell, row-major (y outer), index cell_index_in_node().
-  std::vector<float> height_m;                   // NaN: hole
-  std::vector<std::int32_t> top_key_z;           // voxel key z of the top ground voxel
-  std::vector<std::int64_t> first_seen_ns;       // when the cell got its first ground voxel
-  std::vector<std::array<std::uint8_t, 3>> rgb;  // color-mesh vertex color (RGB)
-  std::vector<std::uint8_t> color_quality;       // 0: no color yet
-  std::vector<ColoredVoxel> voxels;              // every ground voxel of the node (for stores, exports)
+  // Per cell, row-major (y outer), index cell_index_in_node(). Only cells marked measured
+  // hold a height and a first-seen time, and only cells with color_quality > 0 a color: the
+  // arrays are not initialised, so a new node touches (and page-faults in) only the memory of
+  // the cells it gets: a node is ~258 KiB, and much of it stays untouched at the map's edge.
+  std::unique_ptr<float[]> height_m;                   // the top ground voxel's height
+  std::unique_ptr<std::int64_t[]> first_seen_ns;       // when the cell got its first ground voxel
+  std::unique_ptr<std::array<std::uint8_t, 3>[]> rgb;  // color-mesh vertex color (RGB)
+  std::vector<std::uint8_t> color_quality;             // 0: no color yet (zeroed: 16 KiB)
+  std::vector<std::uint64_t> measured_bits;            // one bit per cell (zeroed: 2 KiB)
+  std::vector<ColoredVoxel> voxels;                    // every ground voxel of the node (for stores, exports)
   int measured_cells = 0;
   std::int64_t created_ns = 0;
   std::uint64_t revision = 0;  // increases with every change
   bool dirty = false;          // changed since GroundMesh::take_dirty() last listed it
 
   explicit GroundNode(NodeKey k);
-  bool measured(int cell) const { return top_key_z[static_cast<std::size_t>(cell)] != kNoVoxel; }
-  static constexpr std::int32_t kNoVoxel = INT32_MIN;
+  bool measured(int cell) const {
+    const auto c = static_cast<std::size_t>(cell);
+    return (measured_bits[c >> 6] >> (c & 63)) & 1U;
+  }
+  // The height of a cell, NaN for a hole.
+  float height_or_nan(int cell) const;
 };
 
 // One node's triangle mesh for display and export: its own vertices and the border vertices of

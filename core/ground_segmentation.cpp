@@ -188,8 +188,9 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
       for (std::int32_t y = 0; y < P; y += kMdbStride) {
         for (std::int32_t x = 0; x < P; x += kMdbStride) {
           const CellKey c{c0.x + x, c0.y + y};
-          const float h = node->height_m[static_cast<std::size_t>(cell_index_in_node(c))];
-          if (std::isnan(h)) continue;
+          const int cell = cell_index_in_node(c);
+          if (!node->measured(cell)) continue;
+          const float h = node->height_m[static_cast<std::size_t>(cell)];
           const double dx = (c.x + 0.5) * mu - ctr.x(), dy = (c.y + 0.5) * mu - ctr.y();
           if (plane && std::abs(static_cast<double>(h) - plane->at(dx, dy)) > 0.15) continue;
           fit.add(dx, dy, h);

@@ -34,12 +34,15 @@ struct CellKey {
   friend auto operator<=>(const CellKey&, const CellKey&) = default;
 };
 
-constexpr NodeKey node_of(CellKey c) { return {floor_div(c.x, kNodeCells), floor_div(c.y, kNodeCells)}; }
+// kNodeCells is a power of two: floor division is an arithmetic shift, the remainder a mask.
+inline constexpr int kNodeShift = 7;
+static_assert(1 << kNodeShift == kNodeCells);
+
+constexpr NodeKey node_of(CellKey c) { return {c.x >> kNodeShift, c.y >> kNodeShift}; }
 constexpr NodeKey node_of(const VoxelKey& k) { return node_of(CellKey{k.x, k.y}); }
 // The cell's index inside its node, row-major (y outer): 0 … 128² − 1.
 constexpr int cell_index_in_node(CellKey c) {
-  const NodeKey n = node_of(c);
-  return (c.y - n.y * kNodeCells) * kNodeCells + (c.x - n.x * kNodeCells);
+  return ((c.y & (kNodeCells - 1)) << kNodeShift) | (c.x & (kNodeCells - 1));
 }
 constexpr CellKey first_cell(NodeKey n) { return {n.x * kNodeCells, n.y * kNodeCells}; }
 

@@ -8,7 +8,10 @@ void VoxelMap::add(const ColoredVoxel& v) {
   const NodeKey k = node_of(v.key);
   if (last_ == nullptr || last_->key != k) {  // consecutive voxels mostly share a chunk
     auto [it, created] = chunks_.try_emplace(k);
-    if (created) it->second.key = k;
+    if (created) {
+      it->second.key = k;
+      it->second.voxels.reserve(4096);  // address space only: pages are touched as voxels arrive
+    }
     last_ = &it->second;
   }
   VoxelChunk& chunk = *last_;
