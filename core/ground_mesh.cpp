@@ -1,5 +1,6 @@
 #include "core/ground_mesh.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -178,12 +179,18 @@ NodeMesh GroundMesh::build_mesh(NodeKey k) const {
     }
     return static_cast<std::uint32_t>(vertex[i]);
   };
+  auto at = [&](int lx, int ly) { return h[static_cast<std::size_t>(ly * kSide + lx)]; };
+  // A triangle rising more than max_triangle_rise_m is not ground surface but a step to a
+  // stray vertex (a misclassified voxel on a wall or in a canopy): left open, not drawn as a
+  // curtain.
+  const auto max_rise = static_cast<float>(config_.max_triangle_rise_m);
   auto tri = [&](int ax, int ay, int bx, int by, int cx, int cy) {
+    const float za = at(ax, ay), zb = at(bx, by), zc = at(cx, cy);
+    if (std::max({za, zb, zc}) - std::min({za, zb, zc}) > max_rise) return;
     mesh.indices.push_back(id(ax, ay));
     mesh.indices.push_back(id(bx, by));
     mesh.indices.push_back(id(cx, cy));
   };
-  auto at = [&](int lx, int ly) { return h[static_cast<std::size_t>(ly * kSide + lx)]; };
   for (int ly = 0; ly < kNodeCells; ++ly) {
     for (int lx = 0; lx < kNodeCells; ++lx) {
       const float a = at(lx, ly), b = at(lx + 1, ly), c = at(lx, ly + 1), d = at(lx + 1, ly + 1);

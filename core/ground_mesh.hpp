@@ -23,8 +23,9 @@ namespace terrascope {
 inline constexpr int kNodeCellCount = kNodeCells * kNodeCells;
 
 struct GroundMeshConfig {
-  double cell_size_m = 0.1;    // the voxel size
-  int max_gap_fill_cells = 2;  // holes up to this wide between measured vertices are filled
+  double cell_size_m = 0.1;          // the voxel size
+  int max_gap_fill_cells = 2;        // holes up to this wide between measured vertices are filled
+  double max_triangle_rise_m = 0.5;  // steeper triangles (≈ 79° over a cell) are left open
 };
 
 struct GroundNode {

@@ -110,6 +110,20 @@ TEST(GroundMesh, NeighbouringNodesShareTheirBorderVerticesExactly) {
   EXPECT_FLOAT_EQ(a.positions_m[0].y(), 0.05F);
 }
 
+TEST(GroundMesh, AStrayHighVertexLeavesAHoleNotACurtain) {
+  GroundMesh mdb;
+  for (int cy = 0; cy < 5; ++cy) {
+    for (int cx = 0; cx < 5; ++cx) mdb.add(ground_voxel(cx, cy, 0, 0.0F));
+  }
+  mdb.add(ground_voxel(2, 2, 25, 2.5F));       // a wall voxel taken for ground
+  ASSERT_FLOAT_EQ(*mdb.height({2, 2}), 2.5F);  // the vertex is its cell's top ground voxel…
+  const NodeMesh m = mdb.build_mesh({0, 0});
+  // …but no triangle rises to it. Each of its 4 quads splits along the diagonal that avoids
+  // it (the smaller height difference), so it touches one triangle per quad: 4 × 4 × 2 − 4.
+  EXPECT_EQ(m.indices.size(), 3U * (32U - 4U));
+  for (const std::uint32_t i : m.indices) EXPECT_LT(m.positions_m[i].z(), 1.0F);
+}
+
 TEST(GroundMesh, TrianglesFaceUp) {
   GroundMesh mdb;
   for (int cy = 0; cy < 4; ++cy) {
