@@ -7,8 +7,11 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
+#include "core/kitti_raw_reader.hpp"
 #include "core/terrain_pipeline.hpp"
+#include "kitti_fixture.hpp"
 
 namespace terrascope {
 namespace {
@@ -118,6 +121,30 @@ TEST(TerrainPipeline, EmptyAndOutOfWindowBatchesAreReportedAndProcessingGoesOn) 
   EXPECT_EQ(reports[2].counters.new_voxels, 0U);
   EXPECT_GT(reports[3].counters.new_voxels, 0U);  // and the next batch maps again
   EXPECT_GT(reports[0].terrain.ground, 0U);
+}
+
+TEST(TerrainPipeline, ACorruptImageFileIsReportedAndTheDriveStillMaps) {
+  test::KittiFixture fixture(3);
+  for (int i = 0; i < 3; ++i) {
+    fixture.write_points(i, {{4.0F, 0.0F, -1.7F, 0.3F}, {4.0F, 0.5F, -1.7F, 0.3F}, {6.0F, -0.5F, 0.5F, 0.6F}});
+    const auto png = fixture.drive() / "image_02" / "data" / test::KittiFixture::name(i, ".png");
+    if (i == 1) {
+      test::KittiFixture::write(png, "\x89PNG\r\n\x1a\n but the rest is not a PNG");
+    } else {
+      ASSERT_TRUE(cv::imwrite(png.string(), cv::Mat(375, 1242, CV_8UC3, cv::Scalar(30, 60, 90))));
+    }
+  }
+  KittiRawReader reader(fixture.drive());
+  TerrainPipeline pipeline(reader, PipelineConfig{});
+  std::vector<BatchReport> reports;
+  pipeline.run([&](const BatchReport& r) { reports.push_back(r); });
+  ASSERT_EQ(reports.size(), 3U);
+  EXPECT_EQ(reader.diagnostics().count(WarningKind::kMissingFile), 1U);
+  ASSERT_FALSE(reader.diagnostics().messages().empty());
+  EXPECT_NE(reader.diagnostics().messages().front().find("0000000001.png"), std::string::npos);
+  std::size_t voxels = 0;
+  for (const BatchReport& r : reports) voxels += r.counters.new_voxels;
+  EXPECT_GT(voxels, 0U);
 }
 
 TEST(TerrainPipeline, ASourceErrorReachesTheCallerAfterTheBatchesBeforeIt) {
