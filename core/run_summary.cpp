@@ -37,9 +37,11 @@ void RunSummary::add(const BatchRegistration& r, std::int64_t first_stamp_ns) {
   points_outside_window += r.counters.points_outside;
   points_without_pose += r.points_without_pose;
   window_shifts += r.counters.shifts;
+  batches_rejected += r.rejected ? 1U : 0U;
+  points_rejected += r.points_rejected;
   batches.push_back({r.index, static_cast<double>(r.stamp_ns - first_stamp_ns) * 1e-9, r.points_sensed,
-                     r.counters.new_voxels, fraction(r.counters.redundant, r.counters.redundant + r.counters.new_voxels),
-                     r.elapsed_ms});
+                     r.counters.new_voxels,
+                     fraction(r.counters.redundant, r.counters.redundant + r.counters.new_voxels), r.elapsed_ms});
 }
 
 std::string RunSummary::to_json() const {
@@ -53,6 +55,8 @@ std::string RunSummary::to_json() const {
   j["points_outside_window"] = points_outside_window;
   j["points_without_pose"] = points_without_pose;
   j["window_shifts"] = window_shifts;
+  j["batches_rejected"] = batches_rejected;
+  j["points_rejected"] = points_rejected;
   j["warnings"] = warnings;
   j["duration_s"] = duration_s();
   j["registration_ms_median"] = registration_ms_median();
@@ -86,13 +90,14 @@ std::string RunSummary::to_text() const {
                 "outside window     %llu points\n"
                 "without pose       %llu points\n"
                 "window shifts      %llu\n"
+                "rejected           %zu batches (%llu points) by the pose sanity check\n"
                 "warnings           %zu\n"
                 "registration       %.3f ms median per batch\n",
                 source.c_str(), frames, duration_s(), static_cast<unsigned long long>(points_sensed),
                 static_cast<unsigned long long>(voxels_registered), 100.0 * redundant_fraction(),
                 static_cast<unsigned long long>(points_outside_window),
                 static_cast<unsigned long long>(points_without_pose), static_cast<unsigned long long>(window_shifts),
-                warnings, registration_ms_median());
+                batches_rejected, static_cast<unsigned long long>(points_rejected), warnings, registration_ms_median());
   return buf;
 }
 

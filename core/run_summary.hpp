@@ -27,6 +27,8 @@ struct RunSummary {
   std::uint64_t points_outside_window = 0;
   std::uint64_t points_without_pose = 0;
   std::uint64_t window_shifts = 0;
+  std::size_t batches_rejected = 0;  // by the pose sanity check: nothing registered
+  std::uint64_t points_rejected = 0;
   std::size_t warnings = 0;
   std::vector<BatchLine> batches;
 
