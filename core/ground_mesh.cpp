@@ -20,7 +20,8 @@ GroundNode::GroundNode(NodeKey k)
       first_seen_ns(std::make_unique_for_overwrite<std::int64_t[]>(kCells)),
       rgb(std::make_unique_for_overwrite<std::array<std::uint8_t, 3>[]>(kCells)),
       color_quality(kCells, 0),
-      measured_bits(kCells / 64, 0) {
+      measured_bits(kCells / 64, 0),
+      block_sums(static_cast<std::size_t>(kBlocksPerSide * kBlocksPerSide)) {
   voxels.reserve(kInitialVoxels);  // address space only: pages are touched as voxels arrive
 }
 
@@ -41,13 +42,23 @@ GroundNode& GroundMesh::add(const ColoredVoxel& v) {
   GroundNode& node = *last_;
   const int cell = cell_index_in_node(c);
   const auto i = static_cast<std::size_t>(cell);
+  const int lx = cell % kNodeCells, ly = cell / kNodeCells;
+  PlaneSums& sums = node.block_sums[static_cast<std::size_t>((ly / kBlockCells) * kBlocksPerSide + lx / kBlockCells)];
+  const double mu = config_.cell_size_m;
+  const double dx = (lx % kBlockCells + 0.5 - kBlockCells / 2.0) * mu;
+  const double dy = (ly % kBlockCells + 0.5 - kBlockCells / 2.0) * mu;
+  const auto z = static_cast<double>(v.z_m);
   if (!node.measured(cell)) {
     ++node.measured_cells;
     node.measured_bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     node.first_seen_ns[i] = v.stamp_ns;
     node.height_m[i] = v.z_m;
+    sums.n += 1, sums.sx += dx, sums.sy += dy, sums.sz += z;
+    sums.sxx += dx * dx, sums.sxy += dx * dy, sums.syy += dy * dy, sums.sxz += dx * z, sums.syz += dy * z;
   } else if (v.z_m > node.height_m[i]) {
+    const double rise = z - static_cast<double>(node.height_m[i]);
     node.height_m[i] = v.z_m;  // the vertex follows the top ground voxel of its cell
+    sums.sz += rise, sums.sxz += dx * rise, sums.syz += dy * rise;
   }
   if (v.color_quality > node.color_quality[i]) {
     node.rgb[i] = {v.r, v.g, v.b};

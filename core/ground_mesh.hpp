@@ -21,6 +21,14 @@
 namespace terrascope {
 
 inline constexpr int kNodeCellCount = kNodeCells * kNodeCells;
+inline constexpr int kBlockCells = 16;  // a block is 16 × 16 cells
+inline constexpr int kBlocksPerSide = kNodeCells / kBlockCells;
+
+// Least-squares sums of a block's measured vertices, (dx, dy) from the block centre in metres:
+// a plane through them costs O(1) however many vertices the block has.
+struct PlaneSums {
+  double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, syy = 0, sxz = 0, syz = 0;
+};
 
 struct GroundMeshConfig {
   double cell_size_m = 0.1;          // the voxel size
@@ -39,6 +47,7 @@ struct GroundNode {
   std::unique_ptr<std::array<std::uint8_t, 3>[]> rgb;  // color-mesh vertex color (RGB)
   std::vector<std::uint8_t> color_quality;             // 0: no color yet (zeroed: 16 KiB)
   std::vector<std::uint64_t> measured_bits;            // one bit per cell (zeroed: 2 KiB)
+  std::vector<PlaneSums> block_sums;                   // per 16 × 16 block, row-major (4.5 KiB)
   std::vector<ColoredVoxel> voxels;                    // every ground voxel of the node (for stores, exports)
   int measured_cells = 0;
   std::int64_t created_ns = 0;

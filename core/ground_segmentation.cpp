@@ -27,6 +27,13 @@ class PlaneFit {
     sxz_ += dx * z, syz_ += dy * z;
     ++n_;
   }
+  static PlaneFit from(const PlaneSums& s) {
+    PlaneFit f;
+    f.sx_ = s.sx, f.sy_ = s.sy, f.sz_ = s.sz, f.sxx_ = s.sxx, f.sxy_ = s.sxy, f.syy_ = s.syy;
+    f.sxz_ = s.sxz, f.syz_ = s.syz;
+    f.n_ = static_cast<int>(s.n);
+    return f;
+  }
   int count() const { return n_; }
   std::optional<Plane> solve(double ridge, double max_slope) const {
     if (n_ == 0) return std::nullopt;
@@ -181,6 +188,13 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     const CellKey c0{static_cast<std::int32_t>((gx + px0) * P), static_cast<std::int32_t>((gy + py0) * P)};
     const GroundNode* node = mdb->find(node_of(c0));
     if (node == nullptr) return std::optional<Plane>{};
+    if (P == kBlockCells) {
+      // The MDB keeps the sums of each 16 × 16 block: the patch's plane without touching its cells.
+      const int bx = (c0.x & (kNodeCells - 1)) / kBlockCells, by = (c0.y & (kNodeCells - 1)) / kBlockCells;
+      const PlaneFit fit = PlaneFit::from(node->block_sums[static_cast<std::size_t>(by * kBlocksPerSide + bx)]);
+      if (fit.count() < config_.min_mdb_cells) return std::optional<Plane>{};
+      return fit.solve(kRidge, max_slope);
+    }
     const Eigen::Vector2d ctr = centre(gx, gy);
     std::optional<Plane> plane;
     for (int pass = 0; pass < 2; ++pass) {

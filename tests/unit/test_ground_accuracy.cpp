@@ -26,21 +26,21 @@ std::vector<GroundScores> evaluate(const std::string& drive) {
 
 TEST(GroundAccuracy, DefaultDrive) {
   const std::vector<GroundScores> s = evaluate("default");
-  // Measured at seed 1: paper 85.68 / 94.44 / 89.85, local 94.17 / 99.95 / 96.97.
+  // Measured at seed 1: paper 85.68 / 94.44 / 89.85, local 94.06 / 99.95 / 96.91.
   EXPECT_EQ(s[1].unlabeled, 0U);
-  EXPECT_GT(s[1].precision(), 93.7);
+  EXPECT_GT(s[1].precision(), 93.6);
   EXPECT_GT(s[1].recall(), 99.8);
-  EXPECT_GT(s[1].f1(), 96.6);
+  EXPECT_GT(s[1].f1(), 96.5);
   EXPECT_GT(s[0].f1(), 89.5);
   EXPECT_GT(s[1].f1(), s[0].f1() + 5.0);
 }
 
 TEST(GroundAccuracy, HillyDrive) {
   const std::vector<GroundScores> s = evaluate("hilly");
-  // Measured at seed 1: paper 78.33 / 93.62 / 85.30, local 94.64 / 98.87 / 96.71.
-  EXPECT_GT(s[1].precision(), 94.2);
-  EXPECT_GT(s[1].recall(), 98.5);
-  EXPECT_GT(s[1].f1(), 96.3);
+  // Measured at seed 1: paper 78.33 / 93.62 / 85.30, local 94.53 / 99.75 / 97.07.
+  EXPECT_GT(s[1].precision(), 94.1);
+  EXPECT_GT(s[1].recall(), 99.4);
+  EXPECT_GT(s[1].f1(), 96.7);
   EXPECT_GT(s[0].f1(), 85.0);
   EXPECT_GT(s[1].f1(), s[0].f1() + 8.0);
 }

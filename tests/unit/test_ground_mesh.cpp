@@ -124,6 +124,24 @@ TEST(GroundMesh, AStrayHighVertexLeavesAHoleNotACurtain) {
   for (const std::uint32_t i : m.indices) EXPECT_LT(m.positions_m[i].z(), 1.0F);
 }
 
+TEST(GroundMesh, BlockSumsFollowTheVertexHeights) {
+  GroundMesh mdb;
+  // Block (1, 0) of node (0, 0) holds cells x 16…31, y 0…15; its centre is cell 24 (x) / 8 (y).
+  mdb.add(ground_voxel(16, 0, 1, 0.10F));
+  mdb.add(ground_voxel(31, 15, 3, 0.30F));
+  mdb.add(ground_voxel(31, 15, 5, 0.50F));  // raises that vertex: the sums follow
+  mdb.add(ground_voxel(31, 15, 2, 0.20F));  // lower: ignored
+  const PlaneSums& b = mdb.find({0, 0})->block_sums[1];
+  EXPECT_DOUBLE_EQ(b.n, 2.0);
+  EXPECT_NEAR(b.sz, 0.60, 1e-6);
+  // Cell 16 is 7.5 cells left of the centre, cell 31 7.5 right: dx = ∓0.75 m, dy = ∓0.75 m.
+  EXPECT_NEAR(b.sx, 0.0, 1e-12);
+  EXPECT_NEAR(b.sxx, 2 * 0.75 * 0.75, 1e-12);
+  EXPECT_NEAR(b.sxz, -0.75 * 0.10 + 0.75 * 0.50, 1e-6);
+  EXPECT_NEAR(b.syz, -0.75 * 0.10 + 0.75 * 0.50, 1e-6);
+  EXPECT_DOUBLE_EQ(mdb.find({0, 0})->block_sums[0].n, 0.0);
+}
+
 TEST(GroundMesh, TrianglesFaceUp) {
   GroundMesh mdb;
   for (int cy = 0; cy < 4; ++cy) {
