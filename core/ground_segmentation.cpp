@@ -165,16 +165,18 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   patch_begin_.assign(cells + 1, 0);
   for (const NewVoxel& v : voxels) ++patch_begin_[patch_of(v) + 1];
   for (std::size_t i = 1; i <= cells; ++i) patch_begin_[i] += patch_begin_[i - 1];
+  // The voxels in patch order, packed (the passes below stream through them), and where each
+  // came from.
   order_.resize(voxels.size());
+  sorted_.resize(voxels.size());
   {
     std::vector<std::uint32_t> fill(patch_begin_.begin(), patch_begin_.end() - 1);
-    for (std::size_t i = 0; i < voxels.size(); ++i) order_[fill[patch_of(voxels[i])]++] = static_cast<std::uint32_t>(i);
-  }
-  // The voxels in patch order, packed: the passes below stream through them.
-  sorted_.resize(voxels.size());
-  for (std::size_t j = 0; j < voxels.size(); ++j) {
-    const NewVoxel& v = voxels[order_[j]];
-    sorted_[j] = {v.x_m, v.y_m, v.z_m, v.key.z};
+    for (std::size_t i = 0; i < voxels.size(); ++i) {
+      const NewVoxel& v = voxels[i];
+      const std::uint32_t j = fill[patch_of(v)]++;
+      order_[j] = static_cast<std::uint32_t>(i);
+      sorted_[j] = {v.x_m, v.y_m, v.z_m, v.key.z};
+    }
   }
   auto centre = [&](std::int64_t gx, std::int64_t gy) {
     return Eigen::Vector2d((static_cast<double>(gx + px0) + 0.5) * patch_m,
