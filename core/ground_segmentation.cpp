@@ -97,7 +97,8 @@ std::vector<VoxelClass> GroundSegmenter::classify(std::span<const NewVoxel> voxe
       classify_local(voxels, sensor_world_m, mdb, out, local);
     }
   }
-  for (const VoxelClass c : out) (c == VoxelClass::kGround ? local.ground : local.nonground)++;
+  local.ground = static_cast<std::size_t>(std::count(out.begin(), out.end(), VoxelClass::kGround));
+  local.nonground = out.size() - local.ground;
   if (stats != nullptr) *stats = local;
   return out;
 }
