@@ -187,11 +187,12 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
   // 2. The MDB's ground in a patch: a plane through its measured vertices, refitted once
   //    without the vertices far from the first fit.
   std::vector<Patch> patches(cells);
+  const bool sums_per_patch = P == kBlockCells;  // a patch is one MDB block
   auto fit_mdb = [&](std::int64_t gx, std::int64_t gy) -> std::optional<Plane> {
     const CellKey c0{static_cast<std::int32_t>((gx + px0) * P), static_cast<std::int32_t>((gy + py0) * P)};
     const GroundNode* node = mdb->find(node_of(c0));
     if (node == nullptr) return std::optional<Plane>{};
-    if (P == kBlockCells) {
+    if (sums_per_patch) {
       // The MDB keeps the sums of each 16 × 16 block: the patch's plane without touching its cells.
       const int bx = (c0.x & (kNodeCells - 1)) / kBlockCells, by = (c0.y & (kNodeCells - 1)) / kBlockCells;
       const PlaneFit fit = PlaneFit::from(node->block_sums[static_cast<std::size_t>(by * kBlocksPerSide + bx)]);
@@ -223,6 +224,11 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     Patch& p = patches[static_cast<std::size_t>(gy * gw + gx)];
     if (p.visited || mdb == nullptr) return p.surface;
     p.visited = true;
+    if (sums_per_patch) {  // O(1) from the MDB's block sums: nothing worth caching
+      p.surface = fit_mdb(gx, gy);
+      p.trusted = p.surface.has_value();
+      return p.surface;
+    }
     // The MDB changes only where this segmenter sent ground voxels (those patches are
     // forgotten at the end of each batch), so the plane of an untouched patch is reused.
     const std::uint64_t key = pack_patch(gx + px0, gy + py0);
@@ -371,7 +377,7 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
         ground_here = true;
       }
     }
-    if (ground_here) mdb_cache_.erase(pack_patch(gx + px0, gy + py0));
+    if (ground_here && !sums_per_patch) mdb_cache_.erase(pack_patch(gx + px0, gy + py0));
   }
   if (mdb_cache_.size() > kMaxCachedPatches) mdb_cache_.clear();  // bounded: a long drive covers many patches
 }
