@@ -41,6 +41,11 @@ std::string format_oxts_line(const NavSample& n) {
 
 KittiRawWriter::KittiRawWriter(const fs::path& dir, const RigCalibration& rig) : dir_(dir) {
   std::error_code ec;
+  // A second run into the same folder would mix its files with the first's (and keep the first
+  // run's extra frames): refuse, and touch nothing.
+  if (fs::exists(dir_, ec) && !fs::is_empty(dir_, ec)) {
+    throw IoError(dir_.string() + ": exists and is not empty; record into a new folder (nothing was written)");
+  }
   fs::create_directories(dir_ / "velodyne_points" / "data", ec);
   fs::create_directories(dir_ / "oxts" / "data", ec);
   for (std::size_t c = 0; c < rig.cameras.size(); ++c) {
@@ -67,10 +72,12 @@ void KittiRawWriter::write_sweep(const LidarSweep& sweep, std::span<const std::u
   write_binary(data / frame_name(sweeps_, ".bin"), sweep.points);
   std::vector<std::int32_t> dt(sweep.points.size(), 0);
   for (const FiringSpan& f : sweep.firings) {
-    for (std::uint32_t p = f.begin; p < f.end && p < dt.size(); ++p) dt[p] = static_cast<std::int32_t>(f.stamp_ns - sweep.stamp_ns);
+    for (std::uint32_t p = f.begin; p < f.end && p < dt.size(); ++p)
+      dt[p] = static_cast<std::int32_t>(f.stamp_ns - sweep.stamp_ns);
   }
   write_binary(data / frame_name(sweeps_, ".time"), dt);
-  if (!labels.empty()) write_binary(data / frame_name(sweeps_, ".label"), std::vector<std::uint32_t>(labels.begin(), labels.end()));
+  if (!labels.empty())
+    write_binary(data / frame_name(sweeps_, ".label"), std::vector<std::uint32_t>(labels.begin(), labels.end()));
 
   const std::int64_t start = sweep.firings.empty() ? sweep.stamp_ns : sweep.firings.front().stamp_ns;
   const std::int64_t end = sweep.firings.empty() ? sweep.stamp_ns : sweep.firings.back().stamp_ns;

@@ -1,11 +1,12 @@
 // A simulated drive written as a KITTI-raw-like log reads back through the KITTI reader with
 // its calibration, per-firing times, labels, images at their own rate and 100 Hz navigation.
 
-#include <gtest/gtest.h>
-
 #include <climits>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+
+#include <gtest/gtest.h>
 
 #include "core/kitti_raw_reader.hpp"
 #include "core/kitti_raw_writer.hpp"
@@ -13,6 +14,22 @@
 
 namespace terrascope {
 namespace {
+
+TEST(Recording, ANonEmptyFolderIsRefusedAndLeftAlone) {
+  const auto dir = std::filesystem::temp_directory_path() / ("terrascope_rec_busy_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "earlier.txt") << "an earlier run"; }
+  RigCalibration rig;
+  rig.cameras.resize(1);
+  EXPECT_THROW(KittiRawWriter(dir, rig), IoError);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 1);
+  std::filesystem::remove_all(dir);
+  // An existing empty folder is fine.
+  std::filesystem::create_directories(dir);
+  EXPECT_NO_THROW(KittiRawWriter(dir, rig));
+  std::filesystem::remove_all(dir);
+}
 
 TEST(Recording, SimulatedDriveRoundTripsThroughTheKittiReader) {
   const auto dir = std::filesystem::temp_directory_path() / ("terrascope_rec_" + std::to_string(::getpid()));
