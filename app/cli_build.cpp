@@ -2,13 +2,13 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli_output.hpp"
 #include "core/build_summary.hpp"
 #include "core/error.hpp"
 #include "core/gltf_export.hpp"
@@ -48,13 +48,6 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     return std::make_unique<sim::SimSource>(config);
   }
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text << "\n";
-  out.close();
-  if (!out) throw IoError(path.string() + ": cannot write");
 }
 
 }  // namespace
@@ -118,7 +111,7 @@ int run_build(const BuildArgs& args) {
 
   write_terrain_ply(out_dir / "voxels.ply", voxels);
   write_ground_glb(out_dir / "ground.glb", meshes);
-  write_text(out_dir / "summary.json", summary.to_json());
+  write_text_file(out_dir / "summary.json", summary.to_json());
   std::printf("wrote %s, %s and %s\n", (out_dir / "voxels.ply").c_str(), (out_dir / "ground.glb").c_str(),
               (out_dir / "summary.json").c_str());
   if (!args.top_view_path.empty()) {

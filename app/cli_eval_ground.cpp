@@ -1,13 +1,12 @@
 #include "app/cli_eval_ground.hpp"
 
 #include <cstdio>
-#include <fstream>
-#include <iostream>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "app/cli_output.hpp"
 #include "core/ground_eval.hpp"
 #include "core/sim/drives.hpp"
 
@@ -70,14 +69,7 @@ int run_eval_ground(const EvalGroundArgs& args) {
                       {"segmentation_ms_median", s.segmentation_ms_median}});
     }
   }
-  if (!args.json_path.empty()) {
-    std::ofstream out(args.json_path);
-    out << json.dump(2) << "\n";
-    if (!out) {
-      std::cerr << "eval-ground: cannot write " << args.json_path << "\n";
-      return 1;
-    }
-  }
+  if (!args.json_path.empty()) write_text_file(args.json_path, json.dump(2));
   return 0;
 }
 

@@ -1,12 +1,12 @@
 #include "app/cli_register.hpp"
 
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli_output.hpp"
 #include "core/kitti_raw_reader.hpp"
 #include "core/ply_writer.hpp"
 #include "core/registration_run.hpp"
@@ -51,14 +51,7 @@ int run_register(const RegisterArgs& args) {
   for (const std::string& m : source->diagnostics().messages()) std::fprintf(stderr, "warning: %s\n", m.c_str());
   std::printf("%s", result.summary.to_text().c_str());
 
-  if (!args.json_path.empty()) {
-    std::ofstream out(args.json_path);
-    out << result.summary.to_json() << "\n";
-    if (!out) {
-      std::cerr << "register: cannot write " << args.json_path << "\n";
-      return 1;
-    }
-  }
+  if (!args.json_path.empty()) write_text_file(args.json_path, result.summary.to_json());
   if (!args.ply_path.empty()) {
     write_voxels_ply(args.ply_path, result.voxels);
     std::printf("wrote %zu voxels to %s\n", result.voxels.size(), args.ply_path.c_str());

@@ -1,18 +1,10 @@
 #include "core/build_summary.hpp"
 
-#include <algorithm>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
 
 namespace terrascope {
-
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
-}
 
 void BuildSummary::add(const BatchReport& r) {
   if (frames == 0) first_stamp_ns = r.stamp_ns;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/median.hpp"
 #include "core/terrain_pipeline.hpp"
 
 namespace terrascope {
@@ -45,6 +46,5 @@ struct BuildSummary {
 };
 
 std::string format_build_line(const BatchReport& report, std::int64_t first_stamp_ns);
-double median(std::vector<double> values);
 
 }  // namespace terrascope

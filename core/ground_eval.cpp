@@ -1,6 +1,8 @@
 #include "core/ground_eval.hpp"
 
-#include <algorithm>
+#include <utility>
+
+#include "core/median.hpp"
 
 namespace terrascope {
 
@@ -81,12 +83,7 @@ std::vector<GroundScores> evaluate_ground(BatchSource& source, const LabelSource
       }
     }
   }
-  for (std::size_t m = 0; m < scores.size(); ++m) {
-    std::vector<double>& v = ms[m];
-    if (v.empty()) continue;
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    scores[m].segmentation_ms_median = v[v.size() / 2];
-  }
+  for (std::size_t m = 0; m < scores.size(); ++m) scores[m].segmentation_ms_median = median(std::move(ms[m]));
   return scores;
 }
 

@@ -60,12 +60,7 @@ Eigen::Vector3d position(const V& v) {
   return {static_cast<double>(v.x_m), static_cast<double>(v.y_m), static_cast<double>(v.z_m)};
 }
 
-constexpr std::size_t kMaxCachedPatches = 200'000;
-constexpr int kMdbStride = 4;
-
-std::uint64_t pack_patch(std::int64_t px, std::int64_t py) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(px)) << 32) | static_cast<std::uint32_t>(py);
-}  // every other MDB cell per axis is plenty for a patch plane
+constexpr int kMdbStride = 4;   // every 4th MDB cell per axis is plenty for a patch plane
 constexpr double kRidge = 0.1;  // m²: like a few points 1 m away that say "level"
 
 struct Patch {
@@ -224,22 +219,8 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     Patch& p = patches[static_cast<std::size_t>(gy * gw + gx)];
     if (p.visited || mdb == nullptr) return p.surface;
     p.visited = true;
-    if (sums_per_patch) {  // O(1) from the MDB's block sums: nothing worth caching
-      p.surface = fit_mdb(gx, gy);
-      p.trusted = p.surface.has_value();
-      return p.surface;
-    }
-    // The MDB changes only where this segmenter sent ground voxels (those patches are
-    // forgotten at the end of each batch), so the plane of an untouched patch is reused.
-    const std::uint64_t key = pack_patch(gx + px0, gy + py0);
-    if (const auto hit = mdb_cache_.find(key); hit != mdb_cache_.end()) {
-      p.surface = hit->second;
-      p.trusted = p.surface.has_value();
-      return p.surface;
-    }
     p.surface = fit_mdb(gx, gy);
     p.trusted = p.surface.has_value();
-    mdb_cache_.emplace(key, p.surface);
     return p.surface;
   };
 
@@ -368,18 +349,14 @@ void GroundSegmenter::classify_local(std::span<const NewVoxel> voxels, const Eig
     const Patch& p = patches[static_cast<std::size_t>(pi)];
     const std::int64_t gx = pi % gw, gy = pi / gw;
     const Eigen::Vector2d ctr = centre(gx, gy);
-    bool ground_here = false;
     for (std::uint32_t j = patch_begin_[static_cast<std::size_t>(pi)];
          j < patch_begin_[static_cast<std::size_t>(pi) + 1]; ++j) {
       const Eigen::Vector3d v = position(sorted_[j]);
       if (v.z() <= p.surface->at(v.x() - ctr.x(), v.y() - ctr.y()) + config_.above_surface_m) {
         out[order_[j]] = VoxelClass::kGround;
-        ground_here = true;
       }
     }
-    if (ground_here && !sums_per_patch) mdb_cache_.erase(pack_patch(gx + px0, gy + py0));
   }
-  if (mdb_cache_.size() > kMaxCachedPatches) mdb_cache_.clear();  // bounded: a long drive covers many patches
 }
 
 }  // namespace terrascope

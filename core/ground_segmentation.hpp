@@ -13,7 +13,6 @@
 #include <cstdint>
 #include <optional>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -66,9 +65,6 @@ class GroundSegmenter {
                                    const GroundMesh* mdb, SegmentationStats* stats = nullptr);
 
   const GroundSegmentationConfig& config() const { return config_; }
-  // Forget what was learnt about the MDB (when the MDB was changed by someone else, e.g.
-  // nodes paged in from the store).
-  void forget_mdb() { mdb_cache_.clear(); }
 
   struct Plane {  // z = a + b·dx + c·dy around a patch centre
     double a = 0.0, b = 0.0, c = 0.0;
@@ -90,7 +86,6 @@ class GroundSegmenter {
   std::vector<std::uint32_t> order_;  // voxel indices in patch order
   std::vector<PackedVoxel> sorted_;   // the voxels in that order
   std::vector<std::uint32_t> patch_begin_;
-  std::unordered_map<std::uint64_t, std::optional<Plane>> mdb_cache_;  // MDB plane per patch
 };
 
 }  // namespace terrascope

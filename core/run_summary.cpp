@@ -1,9 +1,11 @@
 #include "core/run_summary.hpp"
 
-#include <algorithm>
 #include <cstdio>
+#include <utility>
 
 #include <nlohmann/json.hpp>
+
+#include "core/median.hpp"
 
 namespace terrascope {
 namespace {
@@ -19,14 +21,10 @@ double RunSummary::redundant_fraction() const {
 }
 
 double RunSummary::registration_ms_median() const {
-  if (batches.empty()) return 0.0;
   std::vector<double> ms;
   ms.reserve(batches.size());
   for (const BatchLine& b : batches) ms.push_back(b.registration_ms);
-  const auto mid = ms.begin() + static_cast<std::ptrdiff_t>(ms.size() / 2);
-  std::nth_element(ms.begin(), mid, ms.end());
-  if (ms.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(ms.begin(), mid));
+  return median(std::move(ms));
 }
 
 void RunSummary::add(const BatchRegistration& r, std::int64_t first_stamp_ns) {
