@@ -16,7 +16,9 @@
 #include "core/sim/drives.hpp"
 #include "core/terrain_pipeline.hpp"
 #include "core/terrain_ply.hpp"
+#include "core/obj_export.hpp"
 #include "core/top_view.hpp"
+#include "gpu/texture_backend.hpp"
 
 namespace terrascope::cli {
 namespace fs = std::filesystem;
@@ -34,6 +36,12 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
       ->check(CLI::IsMember({"local", "paper"}));
   cmd->add_option("--camera-rate", args.camera_rate_hz, "Simulator camera rate in Hz")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args.seed, "Simulator world and navigation seed");
+  cmd->add_option("--texture", args.texture,
+                  "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
+                  "be had (auto, the default), or not at all (off: the color mesh only)")
+      ->check(CLI::IsMember({"cpu", "gl", "auto", "off"}));
+  cmd->add_option("--color-mesh-top-view", args.color_mesh_top_view_path,
+                  "Also write the top view of the color mesh (one color per vertex), for comparison");
   cmd->add_flag("--no-color", args.no_color, "Do not project voxels and vertices into the camera images");
   cmd->add_flag("-q,--quiet", args.quiet, "Print only the summary");
 }
@@ -67,6 +75,11 @@ int run_build(const BuildArgs& args) {
   config.terrain.color = !args.no_color;
   config.terrain.segmentation.method =
       args.method == "paper" ? GroundMethod::kGlobalHistogram : GroundMethod::kLocalHistogram;
+  const bool texturing = !args.no_color && args.texture != "off";
+  if (texturing) {
+    config.make_painter = gpu::texture_painter_factory(*gpu::parse_texture_backend(args.texture),
+                                                       [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
+  }
   TerrainPipeline pipeline(*source, config);
 
   BuildSummary summary;
@@ -82,6 +95,14 @@ int run_build(const BuildArgs& args) {
   for (const auto& [key, node] : terrain.mdb().nodes())
     summary.ground_cells += static_cast<std::size_t>(node.measured_cells);
   summary.warnings = source->diagnostics().total() + pipeline.diagnostics().total();
+  const TextureDatabase& tdb = pipeline.tdb();
+  summary.painter = totals.painter;
+  summary.tdb_textures = tdb.size();
+  summary.tdb_bytes = tdb.size() * kTextureBytes;
+  for (const auto& [key, texture] : tdb.textures()) {
+    for (const std::uint32_t t : texture.texels) summary.tdb_observed_texels += texel_quality(t) > 0 ? 1U : 0U;
+  }
+  summary.raw_image_bytes = terrain.raw_image_bytes();
 
   for (const std::string& m : source->diagnostics().messages()) std::fprintf(stderr, "warning: %s\n", m.c_str());
   for (const std::string& m : pipeline.diagnostics().messages()) std::fprintf(stderr, "warning: %s\n", m.c_str());
@@ -109,14 +130,30 @@ int run_build(const BuildArgs& args) {
   meshes.reserve(terrain.mdb().nodes().size());
   for (const auto& [key, node] : terrain.mdb().nodes()) meshes.push_back(terrain.mdb().build_mesh(key));
 
+  const double cell = config.terrain.mesh.cell_size_m;
   write_terrain_ply(out_dir / "voxels.ply", voxels);
-  write_ground_glb(out_dir / "ground.glb", meshes);
+  std::printf("wrote %s\n", (out_dir / "voxels.ply").c_str());
+  if (texturing) {
+    write_ground_glb(out_dir / "ground.glb", meshes, &tdb, GlbOptions{.cell_size_m = cell});
+    write_ground_glb(out_dir / "ground-colormesh.glb", meshes);
+    const ObjFiles obj = write_ground_obj(out_dir, meshes, &tdb, ObjOptions{.cell_size_m = cell});
+    std::printf("wrote %s (textured), %s, %s + %s + %zu textures\n", (out_dir / "ground.glb").c_str(),
+                (out_dir / "ground-colormesh.glb").c_str(), obj.obj.c_str(), obj.mtl.c_str(), obj.texture_files);
+  } else {
+    write_ground_glb(out_dir / "ground.glb", meshes);
+    std::printf("wrote %s (color mesh)\n", (out_dir / "ground.glb").c_str());
+  }
   write_text_file(out_dir / "summary.json", summary.to_json());
-  std::printf("wrote %s, %s and %s\n", (out_dir / "voxels.ply").c_str(), (out_dir / "ground.glb").c_str(),
-              (out_dir / "summary.json").c_str());
+  std::printf("wrote %s\n", (out_dir / "summary.json").c_str());
   if (!args.top_view_path.empty()) {
-    write_top_view_png(args.top_view_path, render_top_view(meshes, nonground, TopViewOptions{}));
-    std::printf("wrote %s\n", args.top_view_path.c_str());
+    TopViewOptions options;
+    if (texturing) options.textures = &tdb, options.cell_size_m = cell;
+    write_top_view_png(args.top_view_path, render_top_view(meshes, nonground, options));
+    std::printf("wrote %s%s\n", args.top_view_path.c_str(), texturing ? " (textures)" : "");
+  }
+  if (!args.color_mesh_top_view_path.empty()) {
+    write_top_view_png(args.color_mesh_top_view_path, render_top_view(meshes, nonground, TopViewOptions{}));
+    std::printf("wrote %s (color mesh)\n", args.color_mesh_top_view_path.c_str());
   }
   return 0;
 }

@@ -1,7 +1,8 @@
 #pragma once
 // `terrascope-cli build`: the terrain pipeline over a log — registration, ground segmentation,
-// PDB and MDB — with per-batch stage timings, the exports (voxels.ply, ground.glb), a
-// summary.json and optionally a top-view image.
+// PDB, MDB, TDB — with per-batch stage timings, the exports (voxels.ply, ground.glb with the
+// node textures, ground.obj + .mtl + textures/, ground-colormesh.glb), a summary.json and
+// optionally top-view images.
 
 #include <cstdint>
 #include <string>
@@ -20,6 +21,8 @@ struct BuildArgs {
   std::string out_dir;
   std::string top_view_path;
   std::string method = "local";  // local | paper
+  std::string texture = "auto";  // cpu | gl | auto | off
+  std::string color_mesh_top_view_path;  // the color mesh's top view, for comparisons
   bool no_color = false;
   bool quiet = false;
 };

@@ -19,6 +19,9 @@ add_library(terrascope_core
   kitti_raw_reader.cpp
   kitti_raw_writer.cpp
   nmea.cpp
+  occlusion_scene.cpp
+  node_texture.cpp
+  obj_export.cpp
   pcap_reader.cpp
   pcap_writer.cpp
   ply_writer.cpp
@@ -41,11 +44,15 @@ add_library(terrascope_core
   terrain_ply.cpp
   terrain_builder.cpp
   text_parse.cpp
+  texture_image.cpp
+  texture_job.cpp
+  texture_painter_cpu.cpp
   timestamp.cpp
   top_view.cpp
   velodyne_decoder.cpp
   velodyne_packet.cpp
   voxel_map.cpp
+  worker_pool.cpp
 )
 add_library(terrascope::core ALIAS terrascope_core)
 target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})

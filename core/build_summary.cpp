@@ -31,6 +31,14 @@ void BuildSummary::add(const BatchReport& r) {
     times.mdb_ms.push_back(r.terrain.mdb_ms);
   }
   if (r.terrain.color_mesh_ms > 0.0) times.color_mesh_ms.push_back(r.terrain.color_mesh_ms);
+  if (r.terrain.images_used > 0) times.occlusion_ms.push_back(r.terrain.occlusion_ms);
+  if (r.terrain.visibility_ms > 0.0) times.visibility_ms.push_back(r.terrain.visibility_ms);
+  if (r.texture.jobs > 0) times.texture_ms.push_back(r.texture.paint_ms);
+  voxels_occluded += r.terrain.voxels_occluded;
+  vertex_views += r.terrain.vertex_views;
+  vertex_views_occluded += r.terrain.vertex_views_occluded;
+  texture_jobs += r.texture.jobs;
+  texels_painted += r.texture.texels_painted;
 }
 
 std::string BuildSummary::to_json() const {
@@ -53,6 +61,17 @@ std::string BuildSummary::to_json() const {
   j["nodes"] = nodes;
   j["ground_cells"] = ground_cells;
   j["warnings"] = warnings;
+  j["voxels_occluded"] = voxels_occluded;
+  j["vertex_views"] = vertex_views;
+  j["vertex_views_occluded"] = vertex_views_occluded;
+  j["texture"] = {{"painter", painter},
+                  {"jobs", texture_jobs},
+                  {"texels_painted", texels_painted},
+                  {"textures", tdb_textures},
+                  {"tdb_bytes", tdb_bytes},
+                  {"observed_texels", tdb_observed_texels},
+                  {"raw_image_bytes", raw_image_bytes},
+                  {"tdb_to_image_ratio", raw_image_bytes > 0 ? static_cast<double>(tdb_bytes) / static_cast<double>(raw_image_bytes) : 0.0}};
   j["log_duration_s"] = log_duration_s;
   j["wall_s"] = wall_s;
   j["real_time_factor"] = real_time_factor();
@@ -62,7 +81,10 @@ std::string BuildSummary::to_json() const {
                     {"color", median(times.color_ms)},
                     {"pdb", median(times.pdb_ms)},
                     {"mdb", median(times.mdb_ms)},
-                    {"color_mesh", median(times.color_mesh_ms)}};
+                    {"color_mesh", median(times.color_mesh_ms)},
+                    {"occlusion", median(times.occlusion_ms)},
+                    {"visibility", median(times.visibility_ms)},
+                    {"texture", median(times.texture_ms)}};
   return j.dump(2);
 }
 
@@ -74,7 +96,7 @@ std::string BuildSummary::to_text() const {
       "  ground %llu, nonground %llu (colored %llu of all voxels), %zu nodes, %zu ground cells\n"
       "  rejected %zu batches (pose sanity), dropped %zu, empty %zu; images used %llu, skipped %llu; %zu warnings\n"
       "  median ms per batch: read %.2f, registration %.2f, segmentation %.3f, color %.3f, pdb %.3f, mdb %.3f, "
-      "color mesh %.2f\n"
+      "color mesh %.2f, occlusion %.2f, visibility %.2f, texture %.2f\n"
       "  wall %.2f s: %.2fx real time\n",
       source.c_str(), frames, log_duration_s, static_cast<unsigned long long>(points_sensed),
       static_cast<unsigned long long>(voxels_registered), static_cast<unsigned long long>(ground_voxels),
@@ -82,12 +104,29 @@ std::string BuildSummary::to_text() const {
       ground_cells, batches_rejected, batches_dropped, batches_empty, static_cast<unsigned long long>(images_used),
       static_cast<unsigned long long>(images_skipped), warnings, median(times.read_ms), median(times.registration_ms),
       median(times.segmentation_ms), median(times.color_ms), median(times.pdb_ms), median(times.mdb_ms),
-      median(times.color_mesh_ms), wall_s, real_time_factor());
-  return buf;
+      median(times.color_mesh_ms), median(times.occlusion_ms), median(times.visibility_ms), median(times.texture_ms),
+      wall_s, real_time_factor());
+  std::string text = buf;
+  const double hidden = vertex_views > 0 ? 100.0 * static_cast<double>(vertex_views_occluded) / static_cast<double>(vertex_views) : 0.0;
+  std::snprintf(buf, sizeof buf, "  occlusion: %llu voxels took a lesser view or none; %.1f %% of vertex views hidden\n",
+                static_cast<unsigned long long>(voxels_occluded), hidden);
+  text += buf;
+  if (!painter.empty()) {
+    std::snprintf(buf, sizeof buf,
+                  "  textures (%s): %llu jobs, %llu texels painted; TDB %zu nodes, %.1f MB (%.1f %% observed) for %.1f MB of "
+                  "images (%.1f %%)\n",
+                  painter.c_str(), static_cast<unsigned long long>(texture_jobs),
+                  static_cast<unsigned long long>(texels_painted), tdb_textures, static_cast<double>(tdb_bytes) / 1e6,
+                  tdb_textures > 0 ? 100.0 * static_cast<double>(tdb_observed_texels) / (static_cast<double>(tdb_textures) * kTextureTexels) : 0.0,
+                  static_cast<double>(raw_image_bytes) / 1e6,
+                  raw_image_bytes > 0 ? 100.0 * static_cast<double>(tdb_bytes) / static_cast<double>(raw_image_bytes) : 0.0);
+    text += buf;
+  }
+  return text;
 }
 
 std::string format_build_line(const BatchReport& r, std::int64_t first_stamp_ns) {
-  char buf[320];
+  char buf[400];
   if (r.rejected) {
     std::snprintf(buf, sizeof buf, "batch %5zu  t %7.2f s  REJECTED (pose sanity): %zu points not registered", r.index,
                   static_cast<double>(r.stamp_ns - first_stamp_ns) * 1e-9, r.points_rejected);
@@ -96,11 +135,13 @@ std::string format_build_line(const BatchReport& r, std::int64_t first_stamp_ns)
   std::snprintf(
       buf, sizeof buf,
       "batch %5zu  t %7.2f s  points %7zu  new %6llu  ground %6zu  nonground %6zu  colored %6zu  painted %6zu  "
-      "read %6.2f  reg %5.2f  seg %5.3f  color %5.3f  pdb %5.3f  mdb %5.3f  cmesh %5.2f ms",
+      "read %6.2f  reg %5.2f  seg %5.3f  color %5.3f  pdb %5.3f  mdb %5.3f  cmesh %5.2f  occl %5.2f  vis %5.2f  "
+      "tex %zu/%6.2f ms",
       r.index, static_cast<double>(r.stamp_ns - first_stamp_ns) * 1e-9, r.points_sensed,
       static_cast<unsigned long long>(r.counters.new_voxels), r.terrain.ground, r.terrain.nonground, r.terrain.colored,
       r.terrain.vertices_painted, r.read_ms, r.registration_ms, r.terrain.segmentation_ms, r.terrain.color_ms,
-      r.terrain.pdb_ms, r.terrain.mdb_ms, r.terrain.color_mesh_ms);
+      r.terrain.pdb_ms, r.terrain.mdb_ms, r.terrain.color_mesh_ms, r.terrain.occlusion_ms, r.terrain.visibility_ms,
+      r.texture.jobs, r.texture.paint_ms);
   return buf;
 }
 

@@ -13,6 +13,7 @@ namespace terrascope {
 
 struct StageTimes {
   std::vector<double> read_ms, registration_ms, segmentation_ms, color_ms, pdb_ms, mdb_ms, color_mesh_ms;
+  std::vector<double> occlusion_ms, visibility_ms, texture_ms;  // batches that had views / texture jobs
 };
 
 struct BuildSummary {
@@ -34,6 +35,17 @@ struct BuildSummary {
   std::size_t nodes = 0;
   std::size_t ground_cells = 0;  // MDB vertices measured
   std::size_t warnings = 0;
+  // Occlusion and textures.
+  std::uint64_t voxels_occluded = 0;  // voxels whose best view was hidden
+  std::uint64_t vertex_views = 0;
+  std::uint64_t vertex_views_occluded = 0;
+  std::uint64_t texture_jobs = 0;
+  std::uint64_t texels_painted = 0;
+  std::string painter;                 // "cpu", "gl" or empty (no texture stage)
+  std::size_t tdb_textures = 0;
+  std::uint64_t tdb_bytes = 0;         // the textures in memory (raw XRGB)
+  std::uint64_t tdb_observed_texels = 0;
+  std::uint64_t raw_image_bytes = 0;   // of the images that were used
   double log_duration_s = 0.0;
   double wall_s = 0.0;
   StageTimes times;

@@ -5,8 +5,15 @@
 #include <span>
 
 #include "core/ground_mesh.hpp"
+#include "core/node_texture.hpp"
+#include "core/texture_image.hpp"
 
 namespace terrascope {
+
+struct GlbOptions {
+  TextureEncoding encoding;                             // how the node textures are stored
+  double cell_size_m = GroundMeshConfig{}.cell_size_m;  // the MDB's cell: a node is 128 cells wide
+};
 
 // Writes one glTF mesh and one node per non-empty NodeMesh (both named "node_<x>_<y>" after
 // the node key), all in one buffer and one scene, sharing one matte material (metallic 0,
@@ -23,5 +30,20 @@ namespace terrascope {
 // Throws IoError naming the file when it cannot be written, Error when a mesh is malformed (an
 // index out of range, a color count that is not the vertex count).
 void write_ground_glb(const std::filesystem::path& path, std::span<const NodeMesh> meshes);
+
+// The texture mesh (ARCHITECTURE.md §4): as above, but a node whose texture is in `textures`
+// (null: none is) gets its own material "node_<x>_<y>" (metallic 0, roughness 1) whose
+// pbrMetallicRoughness.baseColorTexture is its texture_image() (core/texture_image.hpp),
+// encoded as options.encoding says and stored in the buffer (image → bufferView, mimeType
+// image/jpeg or image/png), sampled linearly with CLAMP_TO_EDGE in u and v. Its primitive has
+// TEXCOORD_0 (float vec2, node_uv(): u = (x − x0)/side, v = 1 − (y − y0)/side from the world
+// position, v = 0 at the image's top = the node's north edge); the strip borrowed from the +x / +y
+// neighbour lies just beyond 1 in u or below 0 in v, where clamp-to-edge repeats the node's
+// border texels. No COLOR_0 there: glTF would multiply it into the texture. The texels' bytes
+// are written as they are, as the sRGB that glTF's baseColorTexture holds. A node without a
+// texture keeps COLOR_0 and the shared material. Throws as above, and ConfigError for a
+// non-positive cell_size_m or a JPEG quality outside 1–100.
+void write_ground_glb(const std::filesystem::path& path, std::span<const NodeMesh> meshes,
+                      const TextureDatabase* textures, const GlbOptions& options = {});
 
 }  // namespace terrascope

@@ -1,5 +1,6 @@
 #include "core/ground_eval.hpp"
 
+#include <memory>
 #include <utility>
 
 #include "core/median.hpp"
@@ -48,12 +49,13 @@ std::vector<GroundScores> evaluate_ground(BatchSource& source, const LabelSource
                                           const RegistrationConfig& registration,
                                           std::span<const GroundSegmentationConfig> segmentations) {
   Registration reg(registration);
-  std::vector<TerrainBuilder> builders;
+  std::vector<std::unique_ptr<TerrainBuilder>> builders;  // not movable (threads, an Embree scene)
   for (const GroundSegmentationConfig& s : segmentations) {
     TerrainConfig terrain;
     terrain.segmentation = s;
     terrain.color = false;
-    builders.emplace_back(terrain);
+    terrain.texture_jobs = false;
+    builders.push_back(std::make_unique<TerrainBuilder>(terrain));
   }
   std::vector<GroundScores> scores(segmentations.size());
   std::vector<std::vector<double>> ms(segmentations.size());
@@ -63,7 +65,7 @@ std::vector<GroundScores> evaluate_ground(BatchSource& source, const LabelSource
     const BatchRegistration r = reg.process(batch);
     const auto truth = r.voxels.empty() ? std::nullopt : labels(i);
     for (std::size_t m = 0; m < builders.size(); ++m) {
-      const TerrainBatchStats stats = builders[m].add(batch, r, reg.trajectory(), nullptr, &classes);
+      const TerrainBatchStats stats = builders[m]->add(batch, r, reg.trajectory(), nullptr, &classes);
       GroundScores& sc = scores[m];
       ++sc.batches;
       if (r.voxels.empty()) continue;

@@ -14,6 +14,33 @@ constexpr std::size_t kInitialVoxels = 8192;  // a KITTI node gets ~5,000 ground
 
 }  // namespace
 
+int quad_triangles(float a, float b, float c, float d, float max_rise, std::array<std::array<int, 3>, 2>& out) {
+  const std::array<float, 4> corner = {a, b, c, d};
+  auto z = [&](int i) { return corner[static_cast<std::size_t>(i)]; };
+  int count = 0;
+  auto tri = [&](int i, int j, int k) {
+    if (std::max({z(i), z(j), z(k)}) - std::min({z(i), z(j), z(k)}) > max_rise) return;
+    out[static_cast<std::size_t>(count++)] = {i, j, k};
+  };
+  const bool ha = !std::isnan(a), hb = !std::isnan(b), hc = !std::isnan(c), hd = !std::isnan(d);
+  const int present = ha + hb + hc + hd;
+  if (present == 4) {
+    if (std::abs(a - d) <= std::abs(b - c)) {
+      tri(0, 1, 3);
+      tri(0, 3, 2);
+    } else {
+      tri(0, 1, 2);
+      tri(1, 3, 2);
+    }
+  } else if (present == 3) {
+    if (!ha) tri(1, 3, 2);
+    if (!hb) tri(0, 3, 2);
+    if (!hc) tri(0, 1, 3);
+    if (!hd) tri(0, 1, 2);
+  }
+  return count;
+}
+
 GroundNode::GroundNode(NodeKey k)
     : key(k),
       height_m(std::make_unique_for_overwrite<float[]>(kCells)),
@@ -55,7 +82,9 @@ GroundNode& GroundMesh::add(const ColoredVoxel& v) {
     node.height_m[i] = v.z_m;
     sums.n += 1, sums.sx += dx, sums.sy += dy, sums.sz += z;
     sums.sxx += dx * dx, sums.sxy += dx * dy, sums.syy += dy * dy, sums.sxz += dx * z, sums.syz += dy * z;
+    ++node.shape_revision;
   } else if (v.z_m > node.height_m[i]) {
+    ++node.shape_revision;
     const double rise = z - static_cast<double>(node.height_m[i]);
     node.height_m[i] = v.z_m;  // the vertex follows the top ground voxel of its cell
     sums.sz += rise, sums.sxz += dx * rise, sums.syz += dy * rise;
@@ -161,6 +190,55 @@ std::optional<std::array<std::uint8_t, 4>> GroundMesh::vertex_color(CellKey c) c
   return std::nullopt;
 }
 
+void GroundMesh::height_grid(NodeKey k, int border, std::span<float> out, float hole) const {
+  const int side = kNodeCells + 2 * border;
+  const int reach = std::max(0, config_.max_gap_fill_cells);
+  // Measured heights of the region plus `reach` more cells each way, from at most 3 × 3 nodes.
+  const int pad = border + reach;
+  const int wide = kNodeCells + 2 * pad;
+  std::vector<float> measured(static_cast<std::size_t>(wide * wide), kHole);
+  const CellKey origin = first_cell(k);
+  const int lo = -pad, hi = kNodeCells + pad;  // node-local cell range [lo, hi)
+  for (int ny = floor_div(lo, kNodeCells); ny <= floor_div(hi - 1, kNodeCells); ++ny) {
+    for (int nx = floor_div(lo, kNodeCells); nx <= floor_div(hi - 1, kNodeCells); ++nx) {
+      const GroundNode* node = find({k.x + nx, k.y + ny});
+      if (node == nullptr) continue;
+      const int x0 = std::max(lo, nx * kNodeCells), x1 = std::min(hi, (nx + 1) * kNodeCells);
+      const int y0 = std::max(lo, ny * kNodeCells), y1 = std::min(hi, (ny + 1) * kNodeCells);
+      for (int ly = y0; ly < y1; ++ly) {
+        for (int lx = x0; lx < x1; ++lx) {
+          const int cell = cell_index_in_node({origin.x + lx, origin.y + ly});
+          measured[static_cast<std::size_t>((ly + pad) * wide + lx + pad)] = node->height_or_nan(cell);
+        }
+      }
+    }
+  }
+  auto at = [&](int lx, int ly) { return measured[static_cast<std::size_t>((ly + pad) * wide + lx + pad)]; };
+  for (int ly = -border; ly < kNodeCells + border; ++ly) {
+    for (int lx = -border; lx < kNodeCells + border; ++lx) {
+      float value = at(lx, ly);
+      if (std::isnan(value) && reach > 0) {
+        // The same rule as filled_height().
+        float sum = 0.0F;
+        int axes = 0;
+        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+          float before = kHole, after = kHole;
+          int a = 1, b = 1;
+          for (; a <= reach && std::isnan(before); ++a) before = at(lx - a * dx, ly - a * dy);
+          for (; b <= reach && std::isnan(after); ++b) after = at(lx + b * dx, ly + b * dy);
+          if (std::isnan(before) || std::isnan(after)) continue;
+          const int da = a - 1, db = b - 1;
+          if (da + db - 1 > reach) continue;
+          sum += before + (after - before) * static_cast<float>(da) / static_cast<float>(da + db);
+          ++axes;
+        }
+        if (axes > 0) value = sum / static_cast<float>(axes);
+      }
+      out[static_cast<std::size_t>((ly + border) * side + lx + border)] = std::isnan(value) ? hole : value;
+    }
+  }
+}
+
 NodeMesh GroundMesh::build_mesh(NodeKey k) const {
   NodeMesh mesh;
   mesh.key = k;
@@ -195,32 +273,12 @@ NodeMesh GroundMesh::build_mesh(NodeKey k) const {
   // stray vertex (a misclassified voxel on a wall or in a canopy): left open, not drawn as a
   // curtain.
   const auto max_rise = static_cast<float>(config_.max_triangle_rise_m);
-  auto tri = [&](int ax, int ay, int bx, int by, int cx, int cy) {
-    const float za = at(ax, ay), zb = at(bx, by), zc = at(cx, cy);
-    if (std::max({za, zb, zc}) - std::min({za, zb, zc}) > max_rise) return;
-    mesh.indices.push_back(id(ax, ay));
-    mesh.indices.push_back(id(bx, by));
-    mesh.indices.push_back(id(cx, cy));
-  };
+  std::array<std::array<int, 3>, 2> tris{};
   for (int ly = 0; ly < kNodeCells; ++ly) {
     for (int lx = 0; lx < kNodeCells; ++lx) {
-      const float a = at(lx, ly), b = at(lx + 1, ly), c = at(lx, ly + 1), d = at(lx + 1, ly + 1);
-      const bool ha = !std::isnan(a), hb = !std::isnan(b), hc = !std::isnan(c), hd = !std::isnan(d);
-      const int present = ha + hb + hc + hd;
-      if (present == 4) {
-        // Split along the diagonal with the smaller height difference (follows kerbs).
-        if (std::abs(a - d) <= std::abs(b - c)) {
-          tri(lx, ly, lx + 1, ly, lx + 1, ly + 1);
-          tri(lx, ly, lx + 1, ly + 1, lx, ly + 1);
-        } else {
-          tri(lx, ly, lx + 1, ly, lx, ly + 1);
-          tri(lx + 1, ly, lx + 1, ly + 1, lx, ly + 1);
-        }
-      } else if (present == 3) {
-        if (!ha) tri(lx + 1, ly, lx + 1, ly + 1, lx, ly + 1);
-        if (!hb) tri(lx, ly, lx + 1, ly + 1, lx, ly + 1);
-        if (!hc) tri(lx, ly, lx + 1, ly, lx + 1, ly + 1);
-        if (!hd) tri(lx, ly, lx + 1, ly, lx, ly + 1);
+      const int n = quad_triangles(at(lx, ly), at(lx + 1, ly), at(lx, ly + 1), at(lx + 1, ly + 1), max_rise, tris);
+      for (int t = 0; t < n; ++t) {
+        for (const int corner : tris[static_cast<std::size_t>(t)]) mesh.indices.push_back(id(lx + (corner & 1), ly + (corner >> 1)));
       }
     }
   }

@@ -30,6 +30,13 @@ struct PlaneSums {
   double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, syy = 0, sxz = 0, syz = 0;
 };
 
+// The triangles of one grid quad with corner heights a (x, y), b (x + 1, y), c (x, y + 1) and
+// d (x + 1, y + 1), NaN for a hole, as the MDB draws it: with four corners, split along the
+// diagonal of the smaller height difference (follows kerbs); with three, their one triangle;
+// triangles rising more than max_rise left open. Corners are numbered a 0, b 1, c 2, d 3;
+// triangles are counter-clockwise seen from +z. Returns how many it wrote to `out` (0–2).
+int quad_triangles(float a, float b, float c, float d, float max_rise, std::array<std::array<int, 3>, 2>& out);
+
 struct GroundMeshConfig {
   double cell_size_m = 0.1;          // the voxel size
   int max_gap_fill_cells = 2;        // holes up to this wide between measured vertices are filled
@@ -51,8 +58,9 @@ struct GroundNode {
   std::vector<ColoredVoxel> voxels;                    // every ground voxel of the node (for stores, exports)
   int measured_cells = 0;
   std::int64_t created_ns = 0;
-  std::uint64_t revision = 0;  // increases with every change
-  bool dirty = false;          // changed since GroundMesh::take_dirty() last listed it
+  std::uint64_t revision = 0;        // increases with every change
+  std::uint64_t shape_revision = 0;  // increases when a vertex height changes (not its color)
+  bool dirty = false;                // changed since GroundMesh::take_dirty() last listed it
 
   explicit GroundNode(NodeKey k);
   bool measured(int cell) const {
@@ -100,6 +108,11 @@ class GroundMesh {
   void mark_changed(GroundNode& node);
 
   NodeMesh build_mesh(NodeKey k) const;
+  // filled_height() of the cells of node k and a border of `border` cells around it, row-major
+  // from the south-west: out[(ly + border)·side + lx + border] for lx, ly ∈ [−border, 128 +
+  // border), side = 128 + 2·border; `hole` where filled_height() has none. Reads each node's
+  // arrays directly (filled_height() costs hash lookups per cell).
+  void height_grid(NodeKey k, int border, std::span<float> out, float hole) const;
   Eigen::Vector2f cell_center_m(CellKey c) const;
   CellKey cell_of(float x_m, float y_m) const;
   const GroundMeshConfig& config() const { return config_; }

@@ -56,8 +56,9 @@ BatchViews::BatchViews(const SensorBatch& batch, const Trajectory& trajectory, D
       continue;
     }
     const Eigen::Isometry3d T_cam_world = cam.T_cam_lidar * (*T_world_imu * batch.rig->T_imu_lidar).inverse();
-    View view;
-    view.P = (cam.K * T_cam_world.matrix().topRows<3>()).cast<float>();
+    CameraView view;
+    view.P_d = cam.K * T_cam_world.matrix().topRows<3>();
+    view.P = view.P_d.cast<float>();
     view.center_world_m = T_cam_world.inverse().translation().cast<float>();
     view.forward_world = T_cam_world.linear().row(2).transpose().cast<float>();
     view.principal_px = Eigen::Vector2f(static_cast<float>(cam.K(0, 2)), static_cast<float>(cam.K(1, 2)));
@@ -71,9 +72,11 @@ BatchViews::BatchViews(const SensorBatch& batch, const Trajectory& trajectory, D
   }
 }
 
-std::optional<ViewColor> BatchViews::best_view(const Eigen::Vector3f& p) const {
+std::optional<ViewColor> BatchViews::best_view(const Eigen::Vector3f& p, std::uint32_t mask) const {
   std::optional<ViewColor> best;
-  for (const View& view : views_) {
+  for (std::size_t i = 0; i < views_.size(); ++i) {
+    if (i < 32 && ((mask >> i) & 1U) == 0U) continue;
+    const CameraView& view = views_[i];
     const Eigen::Vector3f q = view.P.leftCols<3>() * p + view.P.col(3);
     if (!(q.z() > 1e-3F)) continue;  // behind the camera (or NaN)
     const float u = q.x() / q.z();
@@ -84,7 +87,7 @@ std::optional<ViewColor> BatchViews::best_view(const Eigen::Vector3f& p) const {
     const double radius = (Eigen::Vector2f(u, v) - view.principal_px).norm() / view.corner_radius_px;
     const std::uint8_t quality = view_quality((p - view.center_world_m).norm(), radius);
     if (best && quality <= best->quality) continue;
-    best = ViewColor{sample_bilinear_rgb(img, u, v), quality, view.camera_index};
+    best = ViewColor{sample_bilinear_rgb(img, u, v), quality, view.camera_index, static_cast<int>(i)};
   }
   return best;
 }
@@ -92,14 +95,14 @@ std::optional<ViewColor> BatchViews::best_view(const Eigen::Vector3f& p) const {
 std::vector<Eigen::Vector3f> BatchViews::centers_m() const {
   std::vector<Eigen::Vector3f> out;
   out.reserve(views_.size());
-  for (const View& v : views_) out.push_back(v.center_world_m);
+  for (const CameraView& v : views_) out.push_back(v.center_world_m);
   return out;
 }
 
 std::vector<Eigen::Vector3f> BatchViews::forwards() const {
   std::vector<Eigen::Vector3f> out;
   out.reserve(views_.size());
-  for (const View& v : views_) out.push_back(v.forward_world);
+  for (const CameraView& v : views_) out.push_back(v.forward_world);
   return out;
 }
 

@@ -1,16 +1,24 @@
 #pragma once
-// The terrain stage of the pipeline: a batch's new voxels → ground segmentation → colors from
-// the camera images → PDB (nonground voxels) and MDB (ground nodes), and the color mesh (the
-// paper's baseline: one color per MDB vertex, refreshed whenever a camera sees it better).
+// The terrain stage of the pipeline: a batch's new voxels → ground segmentation → PDB
+// (nonground voxels) and MDB (ground nodes) → colors from the camera images for what each
+// camera really sees (Embree occlusion against the PDB voxels and the ground mesh) → the color
+// mesh (the paper's baseline: one color per MDB vertex, refreshed whenever a camera sees it
+// better) and texture jobs for the nodes the cameras see (painted into the TDB by the
+// pipeline's texture stage).
 
 #include <cstdint>
 #include <optional>
+#include <span>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
 #include "core/ground_mesh.hpp"
 #include "core/ground_segmentation.hpp"
 #include "core/image_colorizer.hpp"
+#include "core/occlusion_scene.hpp"
+#include "core/texture_job.hpp"
+#include "core/worker_pool.hpp"
 #include "core/pose.hpp"
 #include "core/registration.hpp"
 #include "core/sensor_batch.hpp"
@@ -24,6 +32,14 @@ struct TerrainConfig {
   bool color = true;                            // project voxels and vertices into the images
   double color_range_m = 30.0;                  // color-mesh vertices farther from the camera are not painted
   std::int64_t max_image_age_ns = 600'000'000;  // a batch without images uses the latest ones this recent
+  bool occlusion = true;        // test what hides a point from a camera (voxels, vertices, texels)
+  bool texture_jobs = true;     // make texture jobs (take_texture_jobs()) for the texture stage
+  float vertex_lift_m = 0.1F;   // visibility rays leave a ground vertex this far above it…
+  float mesh_skip_m = 0.5F;     // …and ignore the ground mesh for this long (grazing rays over bumps)
+  float voxel_skip_m = 0.2F;    // rays from a voxel ignore voxels this close (its own, adjacent ones)
+  float camera_skip_m = 0.3F;   // the last metres before the camera (its housing, the robot) are ignored
+  float image_margin = 0.05F;   // vertices this fraction of the image size outside it still count as seen
+  OcclusionConfig occluders;
 };
 
 struct TerrainBatchStats {
@@ -36,12 +52,20 @@ struct TerrainBatchStats {
   std::size_t images_skipped = 0;
   std::size_t nodes_created = 0;
   std::size_t vertices_painted = 0;  // color-mesh vertex colors improved
+  std::size_t voxels_occluded = 0;   // voxels whose best view was hidden (they took the next best, or none)
+  std::size_t vertex_views = 0;      // (vertex, camera) pairs in view of the cameras of the nodes in view…
+  std::size_t vertex_views_occluded = 0;  // …of which something hid the vertex
+  std::size_t texture_jobs = 0;
+  std::size_t nodes_in_view = 0;
+  OcclusionStats occlusion;
   SegmentationStats segmentation;
   double segmentation_ms = 0.0;
   double color_ms = 0.0;  // voxel colors
   double pdb_ms = 0.0;
   double mdb_ms = 0.0;
   double color_mesh_ms = 0.0;
+  double occlusion_ms = 0.0;   // updating the Embree scene
+  double visibility_ms = 0.0;  // vertex visibility rays, color mesh, texture jobs
 };
 
 class TerrainBuilder {
@@ -61,15 +85,31 @@ class TerrainBuilder {
   // nothing has a calibration that projects nowhere.
   const std::vector<std::size_t>& colored_by_camera() const { return colored_by_camera_; }
   std::size_t camera_batches() const { return camera_batches_; }  // batches whose images were usable
+  std::size_t raw_image_bytes() const { return raw_image_bytes_; }  // of the usable images so far
+  // The texture jobs of the batches added since the last call, in order.
+  std::vector<TextureJob> take_texture_jobs() { return std::exchange(jobs_, {}); }
 
  private:
-  std::size_t paint_color_mesh(const BatchViews& views);
+  // The nodes within range and (in plan) in front of a camera.
+  std::vector<NodeKey> nodes_in_view(const BatchViews& views) const;
+  std::uint32_t voxel_view_mask(const Eigen::Vector3f& p, const BatchViews& views) const;
+  void color_voxels(std::vector<ColoredVoxel>& voxels, const BatchViews& views, TerrainBatchStats& stats);
+  // Vertex visibility of the nodes in view → color mesh (new images) and texture jobs (new
+  // images, or nodes whose mesh changed).
+  void paint_views(const BatchViews& views, std::span<const NodeKey> in_view, bool new_images,
+                   const std::vector<NodeKey>& changed, TerrainBatchStats& stats);
 
   TerrainConfig config_;
   GroundSegmenter segmenter_;
   VoxelMap pdb_;
   GroundMesh mdb_;
   std::optional<BatchViews> latest_views_;
+  std::shared_ptr<const TextureImages> latest_images_;
+  OcclusionScene occlusion_;
+  WorkerPool pool_;
+  std::vector<TextureJob> jobs_;
+  std::size_t raw_image_bytes_ = 0;
+  std::uint64_t next_images_id_ = 1;
   std::vector<std::size_t> colored_by_camera_;
   std::size_t camera_batches_ = 0;
 };

@@ -21,6 +21,17 @@ struct ReadBatch {
   double read_ms = 0.0;
 };
 
+struct TextureWork {
+  BatchReport report;
+  std::vector<TextureJob> jobs;
+};
+
+TerrainConfig terrain_config(const PipelineConfig& config) {
+  TerrainConfig terrain = config.terrain;
+  terrain.texture_jobs = terrain.texture_jobs && static_cast<bool>(config.make_painter);
+  return terrain;
+}
+
 // The first exception of any stage; later ones are consequences.
 class FirstError {
  public:
@@ -40,7 +51,7 @@ class FirstError {
 }  // namespace
 
 TerrainPipeline::TerrainPipeline(BatchSource& source, PipelineConfig config)
-    : source_(source), config_(config), registration_(config.registration), terrain_(config.terrain) {}
+    : source_(source), config_(config), registration_(config.registration), terrain_(terrain_config(config)) {}
 
 PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)>& on_batch) {
   const auto t_start = Clock::now();
@@ -48,6 +59,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
       config_.mode == SourceMode::kLive ? OverflowPolicy::kDropOldest : OverflowPolicy::kBlock;
   BoundedQueue<ReadBatch> batches(config_.queue_capacity, policy);
   BoundedQueue<BatchReport> reports(64);  // small records; lossless
+  const bool texturing = static_cast<bool>(config_.make_painter);
+  BoundedQueue<TextureWork> texture_work(config_.texture_queue_capacity);  // lossless: jobs are small
+  std::string painter_name;
   FirstError error;
   std::size_t count = source_.size();
   if (config_.max_batches > 0) count = std::min(count, config_.max_batches);
@@ -82,15 +96,58 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         report.counters = r.counters;
         report.registration_ms = r.elapsed_ms;
         report.terrain = terrain_.add(batch, r, registration_.trajectory(), &diagnostics_);
-        if (!reports.push(std::move(report))) break;
+        if (texturing) {
+          if (!texture_work.push({std::move(report), terrain_.take_texture_jobs()})) break;
+        } else if (!reports.push(std::move(report))) {
+          break;
+        }
       }
     } catch (...) {
       error.capture();
       stop_.store(true);
       batches.close();
     }
-    reports.close();
+    if (texturing) {
+      texture_work.close();
+    } else {
+      reports.close();
+    }
   });
+
+  std::thread texture_thread;
+  if (texturing) {
+    texture_thread = std::thread([&] {
+      try {
+        const std::unique_ptr<TexturePainter> painter = config_.make_painter();
+        painter_name = painter->name();
+        while (auto work = texture_work.pop()) {
+          TextureBatchStats& stats = work->report.texture;
+          const auto t0 = Clock::now();
+          for (const TextureJob& job : work->jobs) {
+            const std::size_t before = tdb_.size();
+            NodeTexture& texture = tdb_.get_or_create(job.key);
+            stats.textures_created += tdb_.size() - before;
+            const std::size_t painted = painter->paint(job, texture.texels);
+            if (painted > 0) {
+              ++texture.revision;
+              texture.updated_ns = job.images ? job.images->stamp_ns : 0;
+            }
+            stats.texels_painted += painted;
+            ++stats.jobs;
+          }
+          stats.paint_ms = ms_between(t0, Clock::now());
+          stats.tdb_textures = tdb_.size();
+          if (!reports.push(std::move(work->report))) break;
+        }
+      } catch (...) {
+        error.capture();
+        stop_.store(true);
+        batches.close();
+        texture_work.close();
+      }
+      reports.close();
+    });
+  }
 
   PipelineTotals totals;
   while (auto report = reports.pop()) {
@@ -103,12 +160,16 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         error.capture();
         stop_.store(true);
         batches.close();
+        texture_work.close();
         reports.close();
       }
     }
   }
   source_thread.join();
   terrain_thread.join();
+  if (texture_thread.joinable()) texture_thread.join();
+  totals.texture_queue_high_water = texture_work.high_water();
+  totals.painter = painter_name;
   totals.batches_dropped = batches.dropped();
   totals.queue_high_water = batches.high_water();
   totals.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
@@ -12,6 +13,7 @@
 
 #include "core/error.hpp"
 #include "core/export_colors.hpp"
+#include "core/texture_image.hpp"
 
 namespace terrascope {
 namespace {
@@ -32,6 +34,35 @@ struct PixelFrame {
   cv::Point2d to_px(double x, double y) const {
     return {kTopViewMarginPx + (x - x_min) * scale, kTopViewMarginPx + (y_max - y) * scale};
   }
+  cv::Point2d to_world(cv::Point2d px) const {
+    return {x_min + (px.x - kTopViewMarginPx) / scale, y_max - (px.y - kTopViewMarginPx) / scale};
+  }
+};
+
+cv::Vec3b bgr_of(const Rgb8& rgb) { return {rgb[2], rgb[1], rgb[0]}; }
+
+// The texel that holds a world point, magenta where unmapped or in a node without a texture.
+// Remembers the last node: neighbouring pixels almost always share it.
+class TexelLookup {
+ public:
+  TexelLookup(const TextureDatabase& db, double cell_size_m) : db_(db), cell_size_m_(cell_size_m) {}
+  cv::Vec3b operator()(cv::Point2d world) {
+    const TexelRef ref = texel_at(world.x, world.y, cell_size_m_);
+    if (!cached_ || ref.node != node_) {
+      const NodeTexture* t = db_.find(ref.node);
+      texture_ = t != nullptr && t->texels.size() == static_cast<std::size_t>(kTextureTexels) ? t : nullptr;
+      node_ = ref.node, cached_ = true;
+    }
+    const std::uint32_t t = texture_ != nullptr ? texture_->texels[ref.index()] : 0U;
+    return texel_quality(t) != 0 ? cv::Vec3b(texel_b(t), texel_g(t), texel_r(t)) : bgr_of(kUnmappedVertexRgb);
+  }
+
+ private:
+  const TextureDatabase& db_;
+  double cell_size_m_;
+  NodeKey node_;
+  const NodeTexture* texture_ = nullptr;
+  bool cached_ = false;
 };
 
 std::vector<const ColoredVoxel*> drawn_voxels(const std::vector<std::span<const ColoredVoxel>>& parts) {
@@ -65,8 +96,10 @@ double cross(cv::Point2d a, cv::Point2d b, cv::Point2d c) {
   return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
 }
 
-// Fills the pixels whose centres lie in the triangle (either winding), colors interpolated.
-void fill_triangle(cv::Mat& img, const std::array<cv::Point2d, 3>& p, const std::array<cv::Vec3d, 3>& bgr) {
+// Fills the pixels whose centres lie in the triangle (either winding) with shade(centre, w0, w1,
+// w2), the w the centre's barycentric weights.
+template <typename Shade>
+void fill_triangle(cv::Mat& img, const std::array<cv::Point2d, 3>& p, Shade&& shade) {
   const double area = cross(p[0], p[1], p[2]);
   if (std::abs(area) < 1e-12) return;
   constexpr double kEdge = -1e-9;  // pixel centres on a shared edge belong to both triangles: no cracks
@@ -79,14 +112,13 @@ void fill_triangle(cv::Mat& img, const std::array<cv::Point2d, 3>& p, const std:
       const cv::Point2d q(c + 0.5, r + 0.5);
       const double w0 = cross(p[1], p[2], q) / area, w1 = cross(p[2], p[0], q) / area, w2 = 1.0 - w0 - w1;
       if (w0 < kEdge || w1 < kEdge || w2 < kEdge) continue;
-      const cv::Vec3d color = w0 * bgr[0] + w1 * bgr[1] + w2 * bgr[2];
-      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(color[0]), cv::saturate_cast<uchar>(color[1]),
-                                          cv::saturate_cast<uchar>(color[2]));
+      img.at<cv::Vec3b>(r, c) = shade(q, w0, w1, w2);
     }
   }
 }
 
-void draw_ground(cv::Mat& img, const PixelFrame& frame, const NodeMesh& m) {
+// `texels` null: the vertex colors interpolated; set: the texel under each pixel centre.
+void draw_ground(cv::Mat& img, const PixelFrame& frame, const NodeMesh& m, TexelLookup* texels) {
   for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
     std::array<cv::Point2d, 3> p;
     std::array<cv::Vec3d, 3> bgr;
@@ -100,7 +132,16 @@ void draw_ground(cv::Mat& img, const PixelFrame& frame, const NodeMesh& m) {
       const Rgb8 rgb = c[3] != 0 ? Rgb8{c[0], c[1], c[2]} : kUnmappedVertexRgb;
       bgr[k] = cv::Vec3d(rgb[2], rgb[1], rgb[0]);
     }
-    if (valid) fill_triangle(img, p, bgr);
+    if (!valid) continue;
+    if (texels != nullptr) {
+      fill_triangle(img, p, [&](cv::Point2d q, double, double, double) { return (*texels)(frame.to_world(q)); });
+      continue;
+    }
+    fill_triangle(img, p, [&](cv::Point2d, double w0, double w1, double w2) {
+      const cv::Vec3d color = w0 * bgr[0] + w1 * bgr[1] + w2 * bgr[2];
+      return cv::Vec3b(cv::saturate_cast<uchar>(color[0]), cv::saturate_cast<uchar>(color[1]),
+                       cv::saturate_cast<uchar>(color[2]));
+    });
   }
 }
 
@@ -168,7 +209,12 @@ cv::Mat render_top_view(std::span<const NodeMesh> ground, const std::vector<std:
 
   PixelFrame frame;
   cv::Mat img = blank_image(box, options, frame);
-  for (const NodeMesh& m : ground) draw_ground(img, frame, m);
+  std::optional<TexelLookup> texels;
+  if (options.textures != nullptr) {
+    if (!(options.cell_size_m > 0)) throw ConfigError("top view: cell_size_m <= 0");
+    texels.emplace(*options.textures, options.cell_size_m);
+  }
+  for (const NodeMesh& m : ground) draw_ground(img, frame, m, texels ? &*texels : nullptr);
   draw_voxels(img, frame, drawn);
   draw_scale_bar(img, frame.scale);
   return img;

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/ground_mesh.hpp"
+#include "core/node_texture.hpp"
 #include "core/voxel_map.hpp"
 
 namespace terrascope {
@@ -19,6 +20,8 @@ struct TopViewOptions {
   double pixels_per_m = 10;
   int max_side_px = 4096;  // the scale drops below pixels_per_m when the picture would be larger
   bool draw_voxels = true;
+  const TextureDatabase* textures = nullptr;            // set: the ground shows the node textures
+  double cell_size_m = GroundMeshConfig{}.cell_size_m;  // the MDB's cell, to find a point's texel
 };
 
 inline constexpr int kTopViewMarginPx = 24;
@@ -33,14 +36,19 @@ inline constexpr std::array<std::uint8_t, 3> kTopViewBackgroundBgr = {40, 40, 40
 // ⌈width_m·s⌉ + 2·margin by ⌈height_m·s⌉ + 2·margin.
 //   background    dark grey kTopViewBackgroundBgr
 //   ground        triangles filled with the vertex colors interpolated (pixel centres that fall
-//                 in a triangle); a vertex no camera saw is magenta (kUnmappedVertexRgb)
+//                 in a triangle); a vertex no camera saw is magenta (kUnmappedVertexRgb).
+//                 With options.textures: such a pixel instead takes the texel (nearest, no
+//                 filtering) that holds its centre's world (x, y) (texel_at() in
+//                 core/texture_image.hpp: node ⌊x/side⌋, side = 128·cell_size_m), magenta
+//                 where that texel is unmapped (X = 0) or the node has no texture
 //   voxels        nonground only (the ground is the mesh), squares of kTopViewVoxelSide_m (at
 //                 least 1 px) centred on the voxel, lowest first so the highest stays on top;
 //                 a colored voxel in its color, an uncolored one by height (OpenCV's turbo
 //                 colormap over the drawn voxels' z range, blue low, red high)
 //   scale bar     white, in the bottom margin from column `margin`, 1, 2 or 5 × 10^k m long
 //                 (the longest that is at most a third of the image's content width), labelled
-// Throws ConfigError for a non-positive scale or a max_side_px of 2·margin or less.
+// Throws ConfigError for a non-positive scale or a max_side_px of 2·margin or less, or with
+// textures a non-positive cell_size_m.
 cv::Mat render_top_view(std::span<const NodeMesh> ground, const std::vector<std::span<const ColoredVoxel>>& voxels,
                         const TopViewOptions& options = {});
 

@@ -78,6 +78,8 @@ void HeadlessGlContext::release_current() {
   eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
 }
 
+bool HeadlessGlContext::is_current() const { return eglGetCurrentContext() == impl_->context; }
+
 GlInfo HeadlessGlContext::info() {
   make_current();
   GlInfo info;

@@ -34,6 +34,7 @@ class HeadlessGlContext {
 
   void make_current();
   void release_current();
+  bool is_current() const;  // current on the calling thread
   GlInfo info();  // makes the context current on the calling thread
 
  private:

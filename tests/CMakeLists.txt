@@ -23,6 +23,7 @@ add_executable(terrascope_core_tests
   unit/test_recording.cpp
   unit/test_outputs.cpp
   unit/test_exports.cpp
+  unit/test_texture_exports.cpp
   unit/test_ground_mesh.cpp
   unit/test_ground_segmentation.cpp
   unit/test_ground_accuracy.cpp
@@ -40,8 +41,8 @@ target_compile_definitions(terrascope_core_tests PRIVATE TERRASCOPE_DATA_DIR="${
 terrascope_set_warnings(terrascope_core_tests)
 gtest_discover_tests(terrascope_core_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(terrascope_gpu_tests unit/test_gl_context.cpp)
-target_link_libraries(terrascope_gpu_tests PRIVATE terrascope_gpu GTest::gtest_main)
+add_executable(terrascope_gpu_tests unit/test_gl_context.cpp unit/test_gl_texture_painter.cpp support/texture_scene.cpp)
+target_link_libraries(terrascope_gpu_tests PRIVATE terrascope_gpu terrascope_core GTest::gtest_main)
 terrascope_set_warnings(terrascope_gpu_tests)
 gtest_discover_tests(terrascope_gpu_tests DISCOVERY_TIMEOUT 60)
 

@@ -33,3 +33,10 @@ target_compile_definitions(terrascope_bench_terrain PRIVATE TERRASCOPE_DATA_DIR=
 terrascope_set_warnings(terrascope_bench_terrain)
 add_test(NAME bench.terrain_smoke COMMAND terrascope_bench_terrain --benchmark_filter=sim/paper --benchmark_min_time=0.01)
 set_tests_properties(bench.terrain_smoke PROPERTIES PASS_REGULAR_EXPRESSION "terrain/sim/paper")
+
+add_executable(terrascope_bench_texture bench_texture.cpp ../support/texture_scene.cpp)
+target_link_libraries(terrascope_bench_texture PRIVATE terrascope_core terrascope_gpu benchmark::benchmark)
+terrascope_set_warnings(terrascope_bench_texture)
+add_test(NAME bench.texture_smoke COMMAND terrascope_bench_texture --benchmark_filter=/3views/ --benchmark_min_time=0.01)
+set_tests_properties(bench.texture_smoke PROPERTIES PASS_REGULAR_EXPRESSION "texture/gl/3views/manual_time"
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

@@ -1,0 +1,25 @@
+#pragma once
+// Which painter the texture stage uses (`--texture cpu|gl|auto`): the GL compute shader when a
+// headless GL ≥ 4.3 context can be had, the CPU reference otherwise (ARCHITECTURE.md §5).
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "core/texture_job.hpp"
+
+namespace terrascope::gpu {
+
+enum class TextureBackend { kCpu, kGl, kAuto };
+
+std::optional<TextureBackend> parse_texture_backend(std::string_view name);
+
+// A painter factory for PipelineConfig::make_painter (it runs on the texture thread). kGl
+// throws GpuError when no GL painter can be made; kAuto then makes the CPU painter and says
+// why, once, through `log`.
+std::function<std::unique_ptr<TexturePainter>()> texture_painter_factory(
+    TextureBackend backend, std::function<void(const std::string&)> log = {});
+
+}  // namespace terrascope::gpu
