@@ -7,6 +7,7 @@
 
 #include "app/cli_build.hpp"
 #include "app/cli_eval_ground.hpp"
+#include "app/cli_eval_texture.hpp"
 #include "app/cli_register.hpp"
 #include "core/allocator_tuning.hpp"
 #include "core/error.hpp"
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
   terrascope::cli::add_build_command(app, build_args);
   terrascope::cli::EvalGroundArgs eval_ground_args;
   terrascope::cli::add_eval_ground_command(app, eval_ground_args);
+  terrascope::cli::EvalTextureArgs eval_texture_args;
+  terrascope::cli::add_eval_texture_command(app, eval_texture_args);
   CLI::App* gl_info = app.add_subcommand("gl-info", "Create the headless GL compute context and print its version");
   CLI11_PARSE(app, argc, argv);
 
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("register")) return terrascope::cli::run_register(register_args);
     if (app.got_subcommand("build")) return terrascope::cli::run_build(build_args);
     if (app.got_subcommand("eval-ground")) return terrascope::cli::run_eval_ground(eval_ground_args);
+    if (app.got_subcommand("eval-texture")) return terrascope::cli::run_eval_texture(eval_texture_args);
     if (app.got_subcommand(gl_info)) return run_gl_info();
   } catch (const terrascope::Error& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -44,6 +44,7 @@ add_library(terrascope_core
   terrain_ply.cpp
   terrain_builder.cpp
   text_parse.cpp
+  texture_eval.cpp
   texture_image.cpp
   texture_job.cpp
   texture_painter_cpu.cpp

@@ -18,9 +18,10 @@
 namespace terrascope {
 
 struct OcclusionConfig {
-  // A voxel is a sphere at its first point: the radius of the sphere inscribed in a 0.1 m
-  // voxel, so neighbouring voxels of one surface do not hide each other at grazing angles.
-  float voxel_radius_m = 0.05F;
+  // A voxel is a sphere at its first point, of half the diagonal of a 0.1 m voxel's face: a
+  // sheet of voxels is closed (inscribed spheres leave gaps a ray slips through between four of
+  // them); rays leaving a voxel skip their own surface's neighbours (voxel_skip_m).
+  float voxel_radius_m = 0.071F;
 };
 
 struct OcclusionStats {

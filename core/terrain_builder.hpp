@@ -39,6 +39,7 @@ struct TerrainConfig {
   float voxel_skip_m = 0.2F;    // rays from a voxel ignore voxels this close (its own, adjacent ones)
   float camera_skip_m = 0.3F;   // the last metres before the camera (its housing, the robot) are ignored
   float image_margin = 0.05F;   // vertices this fraction of the image size outside it still count as seen
+  bool smooth_texture_heights = true;  // texture jobs project texels from locally smoothed heights
   OcclusionConfig occluders;
 };
 

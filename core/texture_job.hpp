@@ -25,9 +25,12 @@
 //   v: q = P_v·(p, 1); skip unless q.z > 1e-3, u = q.x/q.z ∈ [0, w − 1], v = q.y/q.z ∈
 //   [0, h − 1] and the distance d = |p − c_v| ≤ range_m; r = |(u, v) − principal| /
 //   corner_radius; cosine = n·(c_v − p)/d; quality = texel_view_quality(d, r, cosine). The
-//   view of highest quality wins (the lower index on a tie); it replaces the texel when its
-//   quality exceeds the texel's X byte. Color: bilinear at (u, v) with pixel centres at integer
-//   coordinates, x0 = min(⌊u⌋, w − 2), x1 = x0 + 1 (same in y), each channel ⌊value + ½⌋.
+//   view of highest quality q wins (the lower index on a tie). Its color: bilinear at (u, v)
+//   with pixel centres at integer coordinates, x0 = min(⌊u⌋, w − 2), x1 = x0 + 1 (same in y),
+//   each channel ⌊value + ½⌋. The texel (quality q0, color c0) then takes it if q0 = 0; blends
+//   it if 4q ≥ 3q0: c = ⌊(c0·q0 + c·q + ⌊(q0 + q)/2⌋) / (q0 + q)⌋ per channel (integers), X =
+//   max(q0, q) — observations of about the best quality average their noise out, much worse
+//   ones leave the texel alone. A texel counts as changed when its value changed.
 
 #include <algorithm>
 #include <array>

@@ -96,7 +96,9 @@ std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint3
             vis[surface.vertices[0]] & vis[surface.vertices[1]] & vis[surface.vertices[2]];
         if (mask == 0U) continue;
         std::uint32_t& texel = texels[static_cast<std::size_t>(ty) * kTextureSide + static_cast<std::size_t>(tx)];
-        int best_quality = texel_quality(texel);
+        const std::uint32_t old_texel = texel;
+        const std::uint32_t old_quality = texel_quality(old_texel);
+        int best_quality = 0;
         int best = -1;
         float best_u = 0.0F, best_v = 0.0F;
         const auto& p = surface.p;
@@ -123,6 +125,9 @@ std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint3
           if (quality > best_quality) best_quality = quality, best = static_cast<int>(k), best_u = u, best_v = v;
         }
         if (best < 0) continue;
+        // Blend with what the texel holds unless the observation is much worse (below ¾ of it).
+        const auto quality = static_cast<std::uint32_t>(best_quality);
+        if (old_quality > 0 && 4 * quality < 3 * old_quality) continue;
         const cv::Mat& img = images[static_cast<std::size_t>(job.views[static_cast<std::size_t>(best)].image)];
         const int x0 = std::min(static_cast<int>(best_u), img.cols - 2);
         const int y0 = std::min(static_cast<int>(best_v), img.rows - 2);
@@ -136,8 +141,15 @@ std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint3
           const float value = top * (1.0F - wy) + bottom * wy;
           bgr[static_cast<std::size_t>(ch)] = static_cast<std::uint8_t>(std::clamp(std::floor(value + 0.5F), 0.0F, 255.0F));
         }
-        texel = pack_texel(static_cast<std::uint8_t>(best_quality), bgr[2], bgr[1], bgr[0]);
-        ++local;
+        if (old_quality > 0) {
+          const std::uint32_t weight = old_quality + quality;
+          for (std::size_t ch = 0; ch < 3; ++ch) {
+            const std::uint32_t old_channel = (old_texel >> (8 * ch)) & 0xFFU;
+            bgr[ch] = static_cast<std::uint8_t>((old_channel * old_quality + bgr[ch] * quality + weight / 2) / weight);
+          }
+        }
+        texel = pack_texel(static_cast<std::uint8_t>(std::max(old_quality, quality)), bgr[2], bgr[1], bgr[0]);
+        if (texel != old_texel) ++local;
       }
     }
     changed.fetch_add(local, std::memory_order_relaxed);

@@ -29,6 +29,8 @@ add_executable(terrascope_core_tests
   unit/test_ground_accuracy.cpp
   unit/test_terrain_builder.cpp
   unit/test_terrain_pipeline.cpp
+  unit/test_texture_mapping.cpp
+  support/texture_scene.cpp
   unit/test_nmea.cpp
   unit/test_pcap.cpp
   unit/test_velodyne_decoder.cpp

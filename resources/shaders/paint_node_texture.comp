@@ -125,7 +125,9 @@ void main() {
   if (mask == 0u) return;
 
   const int texel_index = t.y * kTextureSide + t.x;
-  uint best_quality = texels[texel_index] >> 24;
+  const uint old_texel = texels[texel_index];
+  const uint old_quality = old_texel >> 24;
+  uint best_quality = 0u;
   int best = -1;
   float best_u = 0.0, best_v = 0.0;
   precise float range2 = range_m * range_m;
@@ -157,6 +159,8 @@ void main() {
     }
   }
   if (best < 0) return;
+  // Blend with what the texel holds unless the observation is much worse (below ¾ of it).
+  if (old_quality > 0u && 4u * best_quality < 3u * old_quality) return;
 
   // Bilinear, pixel centres at integer coordinates, each channel ⌊value + ½⌋.
   const uvec4 image = views[best].image;
@@ -173,6 +177,15 @@ void main() {
     precise float value = top * (1.0 - wy) + bottom * wy;
     bgr[ch] = uint(clamp(floor(value + 0.5), 0.0, 255.0));
   }
-  texels[texel_index] = (best_quality << 24) | (bgr[2] << 16) | (bgr[1] << 8) | bgr[0];
+  if (old_quality > 0u) {
+    const uint weight = old_quality + best_quality;
+    for (uint ch = 0u; ch < 3u; ++ch) {
+      const uint old_channel = (old_texel >> (8u * ch)) & 0xffu;
+      bgr[ch] = (old_channel * old_quality + bgr[ch] * best_quality + weight / 2u) / weight;
+    }
+  }
+  const uint texel = (max(old_quality, best_quality) << 24) | (bgr[2] << 16) | (bgr[1] << 8) | bgr[0];
+  if (texel == old_texel) return;
+  texels[texel_index] = texel;
   atomicCounterIncrement(changed);
 }

@@ -243,8 +243,6 @@ TEST(GlTexturePainter, PaintsWhatAHandProjectionPredicts) {
         continue;
       }
       ++painted_checked;
-      bad_color += modular_difference(texel_r(t), u % 256) > 1 || modular_difference(texel_g(t), v % 256) > 1 ||
-                   texel_b(t) != u / 256 + 4 * (v / 256);
       // The quality from the hand geometry: normal up, the camera 10 m above.
       const float x = (static_cast<float>(tx) + 0.5F) * s, y = (static_cast<float>(ty) + 0.5F) * s;
       const float d = std::sqrt((6.4F - x) * (6.4F - x) + (6.4F - y) * (6.4F - y) +
@@ -253,6 +251,16 @@ TEST(GlTexturePainter, PaintsWhatAHandProjectionPredicts) {
                       scene.job.views[0].corner_radius_px;
       const int q = texel_view_quality(d, r, TopDownScene::kHeightM / d);
       bad_quality += std::abs(q - texel_quality(t)) > 1;
+      const bool blended = tx >= 400 && tx < 420 && ty >= 100 && ty < 120;  // held (9, 9, 9) at quality 1
+      if (blended) {
+        // Weighted by quality: (9·1 + c·q + ⌊(1 + q)/2⌋) / (1 + q), within 1 of it.
+        auto blend = [q](int c) { return (9 + c * q + (1 + q) / 2) / (1 + q); };
+        bad_color += std::abs(texel_r(t) - blend(u % 256)) > 1 || std::abs(texel_g(t) - blend(v % 256)) > 1 ||
+                     std::abs(texel_b(t) - blend(u / 256 + 4 * (v / 256))) > 1;
+        continue;
+      }
+      bad_color += modular_difference(texel_r(t), u % 256) > 1 || modular_difference(texel_g(t), v % 256) > 1 ||
+                   texel_b(t) != u / 256 + 4 * (v / 256);
     }
   }
   EXPECT_GT(painted_checked, 200000);

@@ -11,6 +11,8 @@
 
 #include "core/kitti_raw_reader.hpp"
 #include "core/terrain_pipeline.hpp"
+#include "core/sim/sim_source.hpp"
+#include "core/texture_painter_cpu.hpp"
 #include "kitti_fixture.hpp"
 
 namespace terrascope {
@@ -145,6 +147,49 @@ TEST(TerrainPipeline, ACorruptImageFileIsReportedAndTheDriveStillMaps) {
   std::size_t voxels = 0;
   for (const BatchReport& r : reports) voxels += r.counters.new_voxels;
   EXPECT_GT(voxels, 0U);
+}
+
+TEST(TerrainPipeline, TheTextureStagePaintsWhatTheCamerasSawAndReportsInOrder) {
+  sim::SimConfig config;
+  config.duration_s = 2.0;
+  sim::SimSource source(config);
+  PipelineConfig pipeline_config;
+  std::thread::id painter_thread;
+  pipeline_config.make_painter = [&painter_thread]() -> std::unique_ptr<TexturePainter> {
+    painter_thread = std::this_thread::get_id();
+    return std::make_unique<CpuTexturePainter>(1);
+  };
+  TerrainPipeline pipeline(source, pipeline_config);
+  std::vector<BatchReport> reports;
+  const PipelineTotals totals = pipeline.run([&](const BatchReport& r) { reports.push_back(r); });
+  ASSERT_EQ(reports.size(), 20U);
+  EXPECT_NE(painter_thread, std::this_thread::get_id());  // made on the texture thread
+  EXPECT_EQ(totals.painter, "cpu");
+  std::size_t jobs = 0, made = 0, painted = 0;
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].index, i);
+    jobs += reports[i].texture.jobs;
+    made += reports[i].terrain.texture_jobs;
+    painted += reports[i].texture.texels_painted;
+  }
+  EXPECT_EQ(jobs, made);  // every job the terrain stage made was painted
+  EXPECT_GT(pipeline.tdb().size(), 0U);
+  EXPECT_EQ(reports.back().texture.tdb_textures, pipeline.tdb().size());
+  std::size_t observed = 0;
+  for (const auto& [key, texture] : pipeline.tdb().textures()) {
+    EXPECT_NE(pipeline.terrain().mdb().find(key), nullptr);  // a texture belongs to a node
+    for (const std::uint32_t t : texture.texels) observed += texel_quality(t) > 0 ? 1U : 0U;
+  }
+  EXPECT_GT(observed, 100000U);
+  EXPECT_GE(painted, observed);
+}
+
+TEST(TerrainPipeline, APainterThatCannotBeMadeIsAnErrorForTheCaller) {
+  ScriptedSource source(std::vector<Kind>(5, Kind::kGround));
+  PipelineConfig config;
+  config.make_painter = []() -> std::unique_ptr<TexturePainter> { throw Error("no painter here"); };
+  TerrainPipeline pipeline(source, config);
+  EXPECT_THROW(pipeline.run(), Error);
 }
 
 TEST(TerrainPipeline, ASourceErrorReachesTheCallerAfterTheBatchesBeforeIt) {
