@@ -31,11 +31,15 @@ struct Layer {
 // vertex heights changed (the strips and the gap filling reach across). (Per-block mesh scenes
 // measured no faster on KITTI: the LiDAR touches most blocks in view every sweep.)
 constexpr std::size_t kVoxelBlock = 2048;
+constexpr std::uint64_t kMeshStaleChanges = 3000;  // the node's own vertex height changes (~18 % of its cells)
+constexpr std::uint64_t kMeshStaleUpdates = 5;
 
 struct Part {
   std::vector<Layer> sealed;  // voxels [i·kVoxelBlock, (i + 1)·kVoxelBlock)
   Layer tail;                 // the rest; revision = the chunk's size when built
   Layer mesh;
+  std::uint64_t mesh_built_at = 0;      // the update that built the mesh…
+  std::uint64_t mesh_own_revision = 0;  // …and the node's shape revision then
 };
 
 void add_spheres(RTCDevice device, RTCScene scene, std::span<const ColoredVoxel> voxels, float radius) {
@@ -197,6 +201,7 @@ void OcclusionScene::update(std::span<const NodeKey> keys, const VoxelMap& pdb, 
                             std::span<const ColoredVoxel> extra) {
   Impl& s = *impl_;
   stats_ = {};
+  ++updates_;
   std::unordered_map<NodeKey, Part, NodeKeyHash> kept;
   for (const NodeKey& key : keys) {
     if (kept.contains(key)) continue;
@@ -235,7 +240,15 @@ void OcclusionScene::update(std::span<const NodeKey> keys, const VoxelMap& pdb, 
           if (const GroundNode* n = mdb.find({key.x + dx, key.y + dy})) signature += n->shape_revision;
         }
       }
-      if (part.mesh.revision != signature) {
+      // Rebuilt once a good part of it changed, or its changes are a few updates old: a mesh
+      // missing the last sweeps' vertex updates hides almost exactly what the current one would,
+      // and rebuilding every node in view every sweep was most of the stage's time on KITTI.
+      const std::uint64_t own = mdb.find(key)->shape_revision;
+      const bool stale = part.mesh.revision == kAbsent || own - part.mesh_own_revision > kMeshStaleChanges ||
+                         (signature != part.mesh.revision && updates_ - part.mesh_built_at >= kMeshStaleUpdates);
+      if (stale) {
+        part.mesh_own_revision = own;
+        part.mesh_built_at = updates_;
         std::vector<float> heights(static_cast<std::size_t>(kGridSide * kGridSide));
         mdb.height_grid(key, kGridBorder, heights, std::numeric_limits<float>::quiet_NaN());
         RTCScene scene = new_scene(s.device);

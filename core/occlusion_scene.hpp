@@ -1,8 +1,10 @@
 #pragma once
 // What hides the ground and the voxels from a camera (ARCHITECTURE.md §5): the PDB's nonground
 // voxels as small spheres and the MDB's ground mesh, in an Embree scene made of one part per
-// node. update() rebuilds only the parts whose voxels or mesh changed since the last update, so
-// the cost per batch follows what the batch changed, not the size of the map.
+// node. update() rebuilds only what changed: voxel chunks grow in sealed blocks plus a tail, and
+// a node's mesh is rebuilt when 3,000 of its vertex heights changed or its (or its neighbours')
+// changes are 5 updates old — so the cost per batch follows what the batch changed, not the size
+// of the map, and a ground mesh can lag the MDB by a few batches.
 
 #include <cstdint>
 #include <memory>
@@ -57,6 +59,7 @@ class OcclusionScene {
   std::unique_ptr<Impl> impl_;
   OcclusionStats stats_;
   float radius_ = 0.06F;
+  std::uint64_t updates_ = 0;
 };
 
 }  // namespace terrascope

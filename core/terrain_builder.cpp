@@ -88,7 +88,6 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
 
   const std::vector<NewVoxel>& voxels = registration.voxels;
   if (classes_out != nullptr) classes_out->clear();
-  std::vector<NodeKey> changed;  // nodes whose mesh this batch changed
   std::vector<std::pair<GroundNode*, std::size_t>> ground_slots;  // where each ground voxel went
   std::vector<ColoredVoxel> colored(voxels.size());
   if (!voxels.empty()) {
@@ -114,15 +113,10 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
     // The mesh first (uncolored): the occlusion scene needs this batch's ground.
     t0 = Clock::now();
     const std::size_t nodes_before = mdb_.nodes().size();
-    const GroundNode* last = nullptr;
     for (const ColoredVoxel& c : colored) {
       if (c.cls != VoxelClass::kGround) continue;
       GroundNode& node = mdb_.add(c);
       ground_slots.emplace_back(&node, node.voxels.size() - 1);
-      if (&node != last) {
-        last = &node;
-        if (std::find(changed.begin(), changed.end(), node.key) == changed.end()) changed.push_back(node.key);
-      }
     }
     stats.nodes_created = mdb_.nodes().size() - nodes_before;
     stats.mdb_ms = ms_since(t0);
@@ -171,9 +165,13 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
     stats.mdb_ms += ms_since(t0);
   }
 
-  if (views != nullptr && (new_images || !changed.empty())) {
+  // Vertex visibility, the color mesh and texture jobs when new images arrived. (Repainting the
+  // nodes whose mesh changed from the latest images between camera frames cost 4× the texture
+  // work on the simulator — cameras at 2 Hz, the LiDAR at 10 Hz — for ground that the next
+  // images see better anyway.)
+  if (views != nullptr && new_images) {
     const auto t0 = Clock::now();
-    paint_views(*views, in_view, new_images, changed, stats);
+    paint_views(*views, in_view, stats);
     stats.visibility_ms = ms_since(t0);
   }
   return stats;
@@ -251,8 +249,7 @@ void TerrainBuilder::color_voxels(std::vector<ColoredVoxel>& voxels, const Batch
   }
 }
 
-void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKey> in_view, bool new_images,
-                                 const std::vector<NodeKey>& changed, TerrainBatchStats& stats) {
+void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKey> in_view, TerrainBatchStats& stats) {
   const std::vector<CameraView>& all = views.all();
   const std::size_t n_views = std::min<std::size_t>(all.size(), kMaxJobViews);
   const auto range = static_cast<float>(config_.color_range_m);
@@ -262,8 +259,6 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
   const double cell = config_.mesh.cell_size_m;
   std::atomic<std::size_t> seen{0}, hidden{0};
   for (const NodeKey& key : in_view) {
-    const bool mesh_changed = std::find(changed.begin(), changed.end(), key) != changed.end();
-    if (!new_images && !mesh_changed) continue;
     TextureJob job;
     job.key = key;
     job.cell_size_m = static_cast<float>(cell);
@@ -315,7 +310,7 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
 
     // The color mesh: the node's measured vertices, from the cameras that see them.
     GroundNode& node = *mdb_.find(key);
-    if (new_images) {
+    {
       const auto t_color = Clock::now();
       bool painted = false;
       for (int i = 0; i < kNodeCellCount; ++i) {

@@ -95,10 +95,8 @@ class TerrainBuilder {
   std::vector<NodeKey> nodes_in_view(const BatchViews& views) const;
   std::uint32_t voxel_view_mask(const Eigen::Vector3f& p, const BatchViews& views) const;
   void color_voxels(std::vector<ColoredVoxel>& voxels, const BatchViews& views, TerrainBatchStats& stats);
-  // Vertex visibility of the nodes in view → color mesh (new images) and texture jobs (new
-  // images, or nodes whose mesh changed).
-  void paint_views(const BatchViews& views, std::span<const NodeKey> in_view, bool new_images,
-                   const std::vector<NodeKey>& changed, TerrainBatchStats& stats);
+  // Vertex visibility of the nodes in view → the color mesh and texture jobs (new images).
+  void paint_views(const BatchViews& views, std::span<const NodeKey> in_view, TerrainBatchStats& stats);
 
   TerrainConfig config_;
   GroundSegmenter segmenter_;

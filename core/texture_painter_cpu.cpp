@@ -75,13 +75,26 @@ CpuTexturePainter::CpuTexturePainter(int threads) : pool_(threads) {}
 std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint32_t> texels) {
   if (!valid_texture_job(job, texels)) return 0;
   const std::vector<cv::Mat>& images = job.images->bgr;
+  // Only the texels whose quads have a vertex some view sees: the bounding box of those
+  // vertices, one vertex (4 texels + 2) wider on each side.
+  int vx0 = kJobGridSide, vx1 = -1, vy0 = kJobGridSide, vy1 = -1;
+  for (int gy = 0; gy < kJobGridSide; ++gy) {
+    for (int gx = 0; gx < kJobGridSide; ++gx) {
+      if (job.visibility[static_cast<std::size_t>(gy * kJobGridSide + gx)] == 0U) continue;
+      vx0 = std::min(vx0, gx), vx1 = std::max(vx1, gx), vy0 = std::min(vy0, gy), vy1 = std::max(vy1, gy);
+    }
+  }
+  if (vx1 < 0) return 0;
+  // Grid vertex g is node vertex g − 1 at texel (g − 1 + ½)·4 − ½; its quads reach 4 texels on.
+  const int tx0 = std::max(0, (vx0 - 2) * 4), tx1 = std::min(kTextureSide, (vx1 + 1) * 4);
+  const int ty0 = std::max(0, (vy0 - 2) * 4), ty1 = std::min(kTextureSide, (vy1 + 1) * 4);
   std::atomic<std::size_t> changed{0};
   const float range2 = job.range_m * job.range_m;
   auto rows = [&](std::size_t begin, std::size_t end) {
     std::size_t local = 0;
     TexelSurface surface;
-    for (auto ty = static_cast<int>(begin); ty < static_cast<int>(end); ++ty) {
-      for (int tx = 0; tx < kTextureSide; ++tx) {
+    for (auto ty = static_cast<int>(begin) + ty0; ty < static_cast<int>(end) + ty0; ++ty) {
+      for (int tx = tx0; tx < tx1; ++tx) {
         // Cheap rejection first: no view sees the quad's vertices.
         const float fx = (static_cast<float>(tx) + 0.5F) / 4.0F - 0.5F;
         const float fy = (static_cast<float>(ty) + 0.5F) / 4.0F - 0.5F;
@@ -154,7 +167,7 @@ std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint3
     }
     changed.fetch_add(local, std::memory_order_relaxed);
   };
-  pool_.parallel_for(kTextureSide, 16, rows);
+  pool_.parallel_for(static_cast<std::size_t>(ty1 - ty0), 16, rows);
   return changed.load();
 }
 
