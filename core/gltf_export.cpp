@@ -117,14 +117,8 @@ void add_mesh(tinygltf::Model& model, const NodeMesh& m, int material, double ce
 // it (and the one sampler they share); returns the material.
 int add_texture_material(tinygltf::Model& model, const std::filesystem::path& path, const NodeTexture& texture,
                          const TextureEncoding& encoding) {
-  std::vector<std::uint8_t> bytes;
-  try {
-    bytes = encode_texture_image(texture_image(texture), encoding);
-  } catch (const ConfigError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(path.string() + ": " + node_name(texture.key) + ": " + e.what());
-  }
+  const std::vector<std::uint8_t> bytes =
+      encode_node_texture(texture, encoding, path.string() + ": " + node_name(texture.key));
   std::vector<unsigned char>& data = model.buffers[0].data;
   tinygltf::BufferView view;
   view.buffer = 0;

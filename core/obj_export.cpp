@@ -48,14 +48,7 @@ void check_mesh(const std::filesystem::path& path, const NodeMesh& m) {
 }
 
 void write_texture(const std::filesystem::path& file, const NodeTexture& texture, const TextureEncoding& encoding) {
-  std::vector<std::uint8_t> bytes;
-  try {
-    bytes = encode_texture_image(texture_image(texture), encoding);
-  } catch (const ConfigError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(file.string() + ": " + e.what());
-  }
+  const std::vector<std::uint8_t> bytes = encode_node_texture(texture, encoding, file.string());
   write_file(file, {reinterpret_cast<const char*>(bytes.data()), bytes.size()});
 }
 

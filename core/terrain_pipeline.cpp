@@ -63,6 +63,13 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   BoundedQueue<TextureWork> texture_work(config_.texture_queue_capacity);  // lossless: jobs are small
   std::string painter_name;
   FirstError error;
+  // A stage failed: keep its error, stop the source and unblock every queue.
+  auto fail = [&] {
+    error.capture();
+    stop_.store(true);
+    batches.close();
+    texture_work.close();
+  };
   std::size_t count = source_.size();
   if (config_.max_batches > 0) count = std::min(count, config_.max_batches);
 
@@ -103,9 +110,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         }
       }
     } catch (...) {
-      error.capture();
-      stop_.store(true);
-      batches.close();
+      fail();
     }
     if (texturing) {
       texture_work.close();
@@ -140,10 +145,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           if (!reports.push(std::move(work->report))) break;
         }
       } catch (...) {
-        error.capture();
-        stop_.store(true);
-        batches.close();
-        texture_work.close();
+        fail();
       }
       reports.close();
     });
@@ -157,10 +159,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
       try {
         on_batch(*report);
       } catch (...) {
-        error.capture();
-        stop_.store(true);
-        batches.close();
-        texture_work.close();
+        fail();
         reports.close();
       }
     }

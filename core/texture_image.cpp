@@ -79,4 +79,15 @@ TexelRef texel_at(double x_m, double y_m, double cell_size_m) {
           index(y_m - ny * side)};
 }
 
+std::vector<std::uint8_t> encode_node_texture(const NodeTexture& texture, const TextureEncoding& encoding,
+                                              const std::string& where) {
+  try {
+    return encode_texture_image(texture_image(texture), encoding);
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
+}
+
 }  // namespace terrascope

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -36,6 +37,10 @@ cv::Mat texture_image(const NodeTexture& texture);
 std::vector<std::uint8_t> encode_jpeg(const cv::Mat& bgr, int quality = TextureEncoding{}.jpeg_quality);
 std::vector<std::uint8_t> encode_png(const cv::Mat& bgr);
 std::vector<std::uint8_t> encode_texture_image(const cv::Mat& bgr, const TextureEncoding& encoding = {});
+// texture_image() encoded; an encoder failure becomes an Error prefixed with `where` (the file
+// being written and the node), a ConfigError (a bad quality) passes as it is.
+std::vector<std::uint8_t> encode_node_texture(const NodeTexture& texture, const TextureEncoding& encoding,
+                                              const std::string& where);
 
 // The texture coordinates of a world point on node `k`'s image, glTF's convention (v = 0 at
 // the image's top, i.e. the node's north edge): with side = kNodeCells · cell and (x0, y0) =

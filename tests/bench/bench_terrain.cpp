@@ -117,12 +117,3 @@ BENCHMARK(BM_SimPaper)->Name("terrain/sim/paper")->Unit(benchmark::kMillisecond)
 
 }  // namespace
 }  // namespace terrascope::bench
-
-int main(int argc, char** argv) {
-  terrascope::configure_allocator_for_streaming();  // as every Terrascope executable does
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -117,12 +117,3 @@ BENCHMARK_CAPTURE(BM_Gl, 3views_new_images, 3, true)
 
 }  // namespace
 }  // namespace terrascope::bench
-
-int main(int argc, char** argv) {
-  terrascope::configure_allocator_for_streaming();  // as every Terrascope executable does
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
