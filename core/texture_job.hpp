@@ -21,10 +21,10 @@
 //     (a, b, c): z = a + (b − a)·ax + (c − a)·ay        gradient (b − a, c − a)/cell
 //     (b, d, c): z = d + (c − d)·(1 − ax) + (b − d)·(1 − ay)   gradient (d − c, d − b)/cell
 //     n = normalize(−gx, −gy, 1)
-//   Candidate views: those whose bit is set in at least two of the triangle's three vertex
-//   masks — (a & b) | (b & c) | (a & c) — so one vertex hidden by mistake (a grazing ray, a
-//   stray voxel) does not blank six triangles, and a texel most of whose triangle is hidden is
-//   not painted. For view
+//   Candidate views: the bits set in the AND of the triangle's three vertex masks (a texel is
+//   painted only by a camera that sees its whole triangle: at an occlusion's edge the texels
+//   stay unmapped rather than take the occluder's color; letting two of three vertices do
+//   scored 0.5 dB worse on the 60 s drive for 0.6 % more observed texels on KITTI). For view
 //   v: q = P_v·(p, 1); skip unless q.z > 1e-3, u = q.x/q.z ∈ [0, w − 1], v = q.y/q.z ∈
 //   [0, h − 1] and the distance d = |p − c_v| ≤ range_m; r = |(u, v) − principal| /
 //   corner_radius; cosine = n·(c_v − p)/d; quality = texel_view_quality(d, r, cosine). The

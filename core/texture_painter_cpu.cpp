@@ -105,9 +105,8 @@ std::size_t CpuTexturePainter::paint(const TextureJob& job, std::span<std::uint3
           continue;
         }
         if (!texel_surface(job, tx, ty, surface)) continue;
-        // The views that see at least two of the triangle's three vertices.
-        const std::uint32_t va = vis[surface.vertices[0]], vb = vis[surface.vertices[1]], vc = vis[surface.vertices[2]];
-        const std::uint32_t mask = (va & vb) | (vb & vc) | (va & vc);
+        const std::uint32_t mask =
+            vis[surface.vertices[0]] & vis[surface.vertices[1]] & vis[surface.vertices[2]];
         if (mask == 0U) continue;
         std::uint32_t& texel = texels[static_cast<std::size_t>(ty) * kTextureSide + static_cast<std::size_t>(tx)];
         const std::uint32_t old_texel = texel;

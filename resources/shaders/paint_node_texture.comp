@@ -121,9 +121,7 @@ void main() {
   vec3 p, n;
   ivec3 vertices;
   if (!texel_surface(t, p, n, vertices)) return;
-  // The views that see at least two of the triangle's three vertices.
-  const uint va = visibility[vertices.x], vb = visibility[vertices.y], vc = visibility[vertices.z];
-  const uint mask = (va & vb) | (vb & vc) | (va & vc);
+  const uint mask = visibility[vertices.x] & visibility[vertices.y] & visibility[vertices.z];
   if (mask == 0u) return;
 
   const int texel_index = t.y * kTextureSide + t.x;
