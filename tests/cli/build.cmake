@@ -105,6 +105,25 @@ if(NOT rc EQUAL 0 OR NOT painter_off STREQUAL "" OR EXISTS ${OUT}/build-off/grou
   message(FATAL_ERROR "--texture off: rc ${rc}, painter '${painter_off}', ${voxels_off} voxels: ${err}")
 endif()
 
+# No GL 4.3 to be had (Mesa told to offer 3.3 at most): auto says so once and paints on the
+# CPU; gl is an error naming the cause.
+execute_process(COMMAND ${CMAKE_COMMAND} -E env MESA_GL_VERSION_OVERRIDE=3.3
+                ${CLI} build ${OUT}/rec --out ${OUT}/build-nogl --texture auto -q
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+file(READ ${OUT}/build-nogl/summary.json json_nogl)
+string(JSON painter_nogl GET "${json_nogl}" texture painter)
+string(REGEX MATCHALL "no GL compute" said "${err}")
+list(LENGTH said n_said)
+if(NOT rc EQUAL 0 OR NOT painter_nogl STREQUAL "cpu" OR NOT n_said EQUAL 1)
+  message(FATAL_ERROR "--texture auto without GL 4.3: rc ${rc}, painter '${painter_nogl}', said ${n_said} times: ${err}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env MESA_GL_VERSION_OVERRIDE=3.3
+                ${CLI} build ${OUT}/rec --out ${OUT}/build-nogl2 --texture gl -q
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "4.3 core context")
+  message(FATAL_ERROR "--texture gl without GL 4.3: rc ${rc}, stderr '${err}'")
+endif()
+
 # Bad input: a folder that is not a log, and an output folder that cannot be made.
 execute_process(COMMAND ${CLI} build ${OUT}/no-such-log --out ${OUT}/x RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
 if(NOT rc EQUAL 1 OR NOT err MATCHES "no-such-log")
