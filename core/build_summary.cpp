@@ -38,6 +38,7 @@ void BuildSummary::add(const BatchReport& r) {
   vertex_views += r.terrain.vertex_views;
   vertex_views_occluded += r.terrain.vertex_views_occluded;
   texture_jobs += r.texture.jobs;
+  views_seeing_nothing += r.terrain.views_seeing_nothing;
   texels_painted += r.texture.texels_painted;
 }
 
@@ -64,6 +65,7 @@ std::string BuildSummary::to_json() const {
   j["voxels_occluded"] = voxels_occluded;
   j["vertex_views"] = vertex_views;
   j["vertex_views_occluded"] = vertex_views_occluded;
+  j["images_seeing_no_ground"] = views_seeing_nothing;
   j["texture"] = {{"painter", painter},
                   {"jobs", texture_jobs},
                   {"texels_painted", texels_painted},
@@ -108,8 +110,11 @@ std::string BuildSummary::to_text() const {
       wall_s, real_time_factor());
   std::string text = buf;
   const double hidden = vertex_views > 0 ? 100.0 * static_cast<double>(vertex_views_occluded) / static_cast<double>(vertex_views) : 0.0;
-  std::snprintf(buf, sizeof buf, "  occlusion: %llu voxels took a lesser view or none; %.1f %% of vertex views hidden\n",
-                static_cast<unsigned long long>(voxels_occluded), hidden);
+  std::snprintf(buf, sizeof buf,
+                "  occlusion: %llu voxels took a lesser view or none; %.1f %% of vertex views hidden; %llu images saw "
+                "no ground\n",
+                static_cast<unsigned long long>(voxels_occluded), hidden,
+                static_cast<unsigned long long>(views_seeing_nothing));
   text += buf;
   if (!painter.empty()) {
     std::snprintf(buf, sizeof buf,

@@ -40,6 +40,7 @@ struct BuildSummary {
   std::uint64_t vertex_views = 0;
   std::uint64_t vertex_views_occluded = 0;
   std::uint64_t texture_jobs = 0;
+  std::uint64_t views_seeing_nothing = 0;  // images that saw no ground
   std::uint64_t texels_painted = 0;
   std::string painter;                 // "cpu", "gl" or empty (no texture stage)
   std::size_t tdb_textures = 0;

@@ -258,6 +258,7 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
   if (make_jobs && !latest_images_) latest_images_ = texture_images(views, next_images_id_++);
   const double cell = config_.mesh.cell_size_m;
   std::atomic<std::size_t> seen{0}, hidden{0};
+  std::atomic<std::uint32_t> views_seeing{0};  // bit v: view v sees some vertex
   for (const NodeKey& key : in_view) {
     TextureJob job;
     job.key = key;
@@ -272,6 +273,7 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
     // Per vertex and view: in range, projected into the image (with a margin) and not hidden.
     pool_.parallel_for(kJobGridSide, 8, [&](std::size_t begin, std::size_t end) {
       std::size_t local_seen = 0, local_hidden = 0;
+      std::uint32_t local_views = 0;
       for (auto gy = static_cast<int>(begin); gy < static_cast<int>(end); ++gy) {
         for (int gx = 0; gx < kJobGridSide; ++gx) {
           const auto i = static_cast<std::size_t>(gy * kJobGridSide + gx);
@@ -302,8 +304,10 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
             mask |= 1U << v;
           }
           job.visibility[i] = mask;
+          local_views |= mask;
         }
       }
+      views_seeing.fetch_or(local_views);
       seen.fetch_add(local_seen);
       hidden.fetch_add(local_hidden);
     });
@@ -361,6 +365,7 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
   }
   stats.vertex_views += seen.load();
   stats.vertex_views_occluded += hidden.load();
+  for (std::size_t v = 0; v < n_views; ++v) stats.views_seeing_nothing += ((views_seeing.load() >> v) & 1U) == 0U ? 1U : 0U;
 }
 
 }  // namespace terrascope

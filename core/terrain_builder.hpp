@@ -58,6 +58,7 @@ struct TerrainBatchStats {
   std::size_t vertex_views_occluded = 0;  // …of which something hid the vertex
   std::size_t texture_jobs = 0;
   std::size_t nodes_in_view = 0;
+  std::size_t views_seeing_nothing = 0;  // new images that saw no ground vertex (a camera looking away)
   OcclusionStats occlusion;
   SegmentationStats segmentation;
   double segmentation_ms = 0.0;

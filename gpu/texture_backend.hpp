@@ -1,6 +1,7 @@
 #pragma once
 // Which painter the texture stage uses (`--texture cpu|gl|auto`): the GL compute shader when a
-// headless GL ≥ 4.3 context can be had, the CPU reference otherwise (ARCHITECTURE.md §5).
+// headless GL ≥ 4.3 context on a real GPU can be had, the CPU reference otherwise
+// (ARCHITECTURE.md §5).
 
 #include <functional>
 #include <memory>
@@ -16,9 +17,13 @@ enum class TextureBackend { kCpu, kGl, kAuto };
 
 std::optional<TextureBackend> parse_texture_backend(std::string_view name);
 
+// Mesa's software rasterisers (llvmpipe, softpipe, swrast) and SwiftShader, by renderer string.
+bool is_software_renderer(std::string_view renderer);
+
 // A painter factory for PipelineConfig::make_painter (it runs on the texture thread). kGl
-// throws GpuError when no GL painter can be made; kAuto then makes the CPU painter and says
-// why, once, through `log`.
+// throws GpuError when no GL painter can be made. kAuto makes the GL painter on a hardware
+// renderer, else the CPU painter — saying why, once, through `log` (no GL 4.3 context, or only
+// a software renderer, which is slower than the CPU painter).
 std::function<std::unique_ptr<TexturePainter>()> texture_painter_factory(
     TextureBackend backend, std::function<void(const std::string&)> log = {});
 

@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "gpu/headless_gl_context.hpp"
+#include "gpu/texture_backend.hpp"
 
 namespace terrascope::gpu {
 namespace {
@@ -27,6 +30,29 @@ TEST(HeadlessGlContext, CanBeUsedFromAWorkerThread) {
   });
   worker.join();
   EXPECT_GE(info.major, 4);
+}
+
+}  // namespace
+}  // namespace terrascope::gpu
+
+namespace terrascope::gpu {
+namespace {
+
+TEST(TextureBackend, AutoPaintsOnTheGpuOnlyWhenTheRendererIsHardware) {
+  EXPECT_TRUE(is_software_renderer("llvmpipe (LLVM 15.0.6, 256 bits)"));
+  EXPECT_TRUE(is_software_renderer("softpipe"));
+  EXPECT_FALSE(is_software_renderer("NVIDIA H100 PCIe/PCIe/SSE2"));
+  EXPECT_FALSE(is_software_renderer("AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.7, DRM 3.54)"));
+  // On this machine: the painter `auto` makes follows the renderer the GL context reports, and
+  // says once why when it is not the GL one.
+  const std::string renderer = HeadlessGlContext::create(4, 3)->info().renderer;
+  std::vector<std::string> said;
+  const auto painter = texture_painter_factory(TextureBackend::kAuto, [&](const std::string& m) { said.push_back(m); })();
+  EXPECT_STREQ(painter->name(), is_software_renderer(renderer) ? "cpu" : "gl") << renderer;
+  EXPECT_EQ(said.size(), is_software_renderer(renderer) ? 1U : 0U);
+  EXPECT_STREQ(texture_painter_factory(TextureBackend::kGl)()->name(), "gl");
+  EXPECT_STREQ(texture_painter_factory(TextureBackend::kCpu)()->name(), "cpu");
+  EXPECT_FALSE(parse_texture_backend("vulkan"));
 }
 
 }  // namespace

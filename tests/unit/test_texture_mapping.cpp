@@ -266,6 +266,7 @@ TEST(TerrainTextures, TexelsShowTheirProjectionAndGroundBehindAWallStaysUnmapped
   EXPECT_GT(stats.nonground, 120U);  // the wall (its lowest layers join the ground)
   EXPECT_GT(stats.texture_jobs, 0U);
   EXPECT_GT(stats.vertex_views_occluded, 0U);
+  EXPECT_EQ(stats.views_seeing_nothing, 0U);
   const TextureDatabase tdb = paint_all(terrain.take_texture_jobs());
   std::size_t checked = 0, wrong = 0, hidden_painted = 0;
   for (double x = 5.01; x < 7.0; x += 0.1) {  // in front of the wall
@@ -313,6 +314,7 @@ TEST(TerrainTextures, AnImageOfTheWrongSizeOrACameraThatSeesNothingPaintsNothing
     const TerrainBatchStats stats =
         terrain.add(batch_with(forward_camera(true), pattern_image()), walled_scene(), still_trajectory());
     EXPECT_EQ(stats.images_used, 1U);
+    EXPECT_EQ(stats.views_seeing_nothing, 1U);  // counted
     EXPECT_EQ(stats.texture_jobs, 0U);
     EXPECT_EQ(stats.vertices_painted, 0U);
     EXPECT_TRUE(terrain.take_texture_jobs().empty());
