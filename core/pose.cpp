@@ -51,11 +51,45 @@ Eigen::Matrix3d attitude_on_ground(const Eigen::Vector3d& n, double heading_rad)
 bool Trajectory::append(std::int64_t stamp_ns, const Eigen::Isometry3d& T_world_imu) {
   if (!samples_.empty() && stamp_ns <= samples_.back().stamp_ns) return false;
   if (!T_world_imu.matrix().allFinite()) return false;
-  samples_.push_back({stamp_ns, Eigen::Quaterniond(T_world_imu.linear()).normalized(), T_world_imu.translation()});
+  samples_.push_back({stamp_ns, Eigen::Quaterniond(T_world_imu.linear()).normalized(), T_world_imu.translation(),
+                      T_world_imu.translation()});
   while (samples_.size() > 2 && samples_.front().stamp_ns < stamp_ns - config_.keep_ns) {
     samples_.pop_front();
   }
+  smooth_tail();
   return true;
+}
+
+void Trajectory::smooth_tail() {
+  const std::int64_t w = config_.smoothing_half_window_ns;
+  if (w <= 0) return;
+  // The samples whose window the newest one entered: those within w of it.
+  const std::int64_t newest = samples_.back().stamp_ns;
+  std::size_t first = samples_.size() - 1;
+  while (first > 0 && samples_[first - 1].stamp_ns >= newest - w) --first;
+  for (std::size_t i = first; i < samples_.size(); ++i) {
+    const std::int64_t ti = samples_[i].stamp_ns;
+    std::size_t lo = i, hi = i;
+    while (lo > 0 && samples_[lo - 1].stamp_ns >= ti - w) --lo;
+    while (hi + 1 < samples_.size() && samples_[hi + 1].stamp_ns <= ti + w) ++hi;
+    const std::size_t n = hi - lo + 1;
+    if (n < static_cast<std::size_t>(std::max(config_.smoothing_min_samples, 2))) {
+      samples_[i].t = samples_[i].t_raw;
+      continue;
+    }
+    // Least squares x(τ) = a + b·τ with τ = t − t_i; the smoothed position is a.
+    double st = 0, stt = 0;
+    Eigen::Vector3d sx = Eigen::Vector3d::Zero(), stx = Eigen::Vector3d::Zero();
+    for (std::size_t j = lo; j <= hi; ++j) {
+      const double tau = static_cast<double>(samples_[j].stamp_ns - ti) * 1e-9;
+      st += tau, stt += tau * tau;
+      sx += samples_[j].t_raw;
+      stx += tau * samples_[j].t_raw;
+    }
+    const double dn = static_cast<double>(n);
+    const double det = dn * stt - st * st;
+    samples_[i].t = det > 1e-12 ? ((stt * sx - st * stx) / det).eval() : (sx / dn).eval();
+  }
 }
 
 Eigen::Isometry3d Trajectory::blend(const Sample& a, const Sample& b, double s) {

@@ -38,6 +38,12 @@ struct TrajectoryConfig {
   std::int64_t max_interpolation_gap_ns = 300'000'000;
   // Samples older than this behind the newest are dropped, so memory stays bounded.
   std::int64_t keep_ns = 60'000'000'000;
+  // Positions are smoothed by a local linear fit over the samples within this of each one
+  // (unbiased for steady motion, one-sided at the newest end), where at least
+  // smoothing_min_samples fall in the window: a 100 Hz GPS/IMU's sample-to-sample noise is
+  // averaged out; a 10 Hz INS solution (KITTI's OXTS) is already smooth and left alone.
+  std::int64_t smoothing_half_window_ns = 100'000'000;
+  int smoothing_min_samples = 9;
 };
 
 // Time-ordered T_world_imu samples, interpolated at any time (lerp + slerp).
@@ -60,8 +66,10 @@ class Trajectory {
   struct Sample {
     std::int64_t stamp_ns;
     Eigen::Quaterniond q;
-    Eigen::Vector3d t;
+    Eigen::Vector3d t;      // smoothed
+    Eigen::Vector3d t_raw;  // as appended
   };
+  void smooth_tail();
   static Eigen::Isometry3d blend(const Sample& a, const Sample& b, double s);
 
   TrajectoryConfig config_;

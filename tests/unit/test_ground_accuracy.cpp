@@ -26,22 +26,25 @@ std::vector<GroundScores> evaluate(const std::string& drive) {
 
 TEST(GroundAccuracy, DefaultDrive) {
   const std::vector<GroundScores> s = evaluate("default");
-  // Measured at seed 1: paper 85.68 / 94.44 / 89.85, local 94.06 / 99.95 / 96.91.
+  // Measured at seed 1: paper 83.98 / 94.65 / 88.99, local 93.59 / 99.95 / 96.66 (with the
+  // trajectory smoothed: 16 % fewer voxels, the ground a layer thinner; before, 94.06 / 99.95 /
+  // 96.91 over 4.04 M voxels).
   EXPECT_EQ(s[1].unlabeled, 0U);
-  EXPECT_GT(s[1].precision(), 93.6);
+  EXPECT_GT(s[1].precision(), 93.3);
   EXPECT_GT(s[1].recall(), 99.8);
-  EXPECT_GT(s[1].f1(), 96.5);
-  EXPECT_GT(s[0].f1(), 89.5);
+  EXPECT_GT(s[1].f1(), 96.4);
+  EXPECT_GT(s[0].f1(), 88.5);
   EXPECT_GT(s[1].f1(), s[0].f1() + 5.0);
 }
 
 TEST(GroundAccuracy, HillyDrive) {
   const std::vector<GroundScores> s = evaluate("hilly");
-  // Measured at seed 1: paper 78.33 / 93.62 / 85.30, local 94.53 / 99.75 / 97.07.
-  EXPECT_GT(s[1].precision(), 94.1);
-  EXPECT_GT(s[1].recall(), 99.4);
-  EXPECT_GT(s[1].f1(), 96.7);
-  EXPECT_GT(s[0].f1(), 85.0);
+  // Measured at seed 1: paper 76.79 / 93.13 / 84.17, local 94.02 / 99.77 / 96.81 (smoothed
+  // trajectory; before, 94.53 / 99.75 / 97.07).
+  EXPECT_GT(s[1].precision(), 93.7);
+  EXPECT_GT(s[1].recall(), 99.5);
+  EXPECT_GT(s[1].f1(), 96.5);
+  EXPECT_GT(s[0].f1(), 83.5);
   EXPECT_GT(s[1].f1(), s[0].f1() + 8.0);
 }
 

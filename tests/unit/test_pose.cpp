@@ -117,6 +117,40 @@ TEST(Trajectory, DoesNotInterpolateAcrossADropout) {
   EXPECT_TRUE(traj.pose_at(100'000'000));
 }
 
+TEST(Trajectory, SmoothsA100HzTracksNoiseButNotSteadyMotionOrA10HzTrack) {
+  auto at = [](double t) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(3.87 * t, 1.0 - 0.5 * t, 40.0 + 0.1 * t);  // steady motion
+    return T;
+  };
+  // 100 Hz with ±2 cm of alternating noise (the worst case for a 21-sample window: it averages
+  // to ±2 cm / 21 in the middle, more at the newest end where the window is one-sided).
+  Trajectory noisy;
+  Trajectory clean;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = i * 0.01;
+    Eigen::Isometry3d T = at(t);
+    T.translation() += Eigen::Vector3d::Constant(i % 2 == 0 ? 0.02 : -0.02);
+    noisy.append(static_cast<std::int64_t>(i) * 10'000'000, T);
+    clean.append(static_cast<std::int64_t>(i) * 10'000'000, at(t));
+  }
+  for (const double t : {0.5, 1.0, 1.5}) {
+    const auto stamp = static_cast<std::int64_t>(std::llround(t * 1e9));
+    EXPECT_LT((noisy.pose_at(stamp)->translation() - at(t).translation()).norm(), 0.004) << t;  // raw: 0.035
+    EXPECT_LT((clean.pose_at(stamp)->translation() - at(t).translation()).norm(), 1e-9) << t;  // unbiased
+  }
+  EXPECT_LT((clean.pose_at(2'000'000'000)->translation() - at(2.0).translation()).norm(), 1e-9);  // newest end
+  EXPECT_LT((noisy.pose_at(2'000'000'000)->translation() - at(2.0).translation()).norm(), 0.02);
+  // 10 Hz (KITTI's OXTS, already a filtered solution): 3 samples in a window, left as they are.
+  Trajectory slow;
+  for (int i = 0; i <= 20; ++i) {
+    Eigen::Isometry3d T = at(i * 0.1);
+    T.translation().z() += i % 2 == 0 ? 0.02 : -0.02;
+    slow.append(static_cast<std::int64_t>(i) * 100'000'000, T);
+  }
+  EXPECT_NEAR(slow.pose_at(1'000'000'000)->translation().z(), at(1.0).translation().z() + 0.02, 1e-12);
+}
+
 TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
   Trajectory traj;
   EXPECT_TRUE(traj.append(10, Eigen::Isometry3d::Identity()));
