@@ -98,10 +98,8 @@ int run_build(const BuildArgs& args) {
   const TextureDatabase& tdb = pipeline.tdb();
   summary.painter = totals.painter;
   summary.tdb_textures = tdb.size();
-  summary.tdb_bytes = tdb.size() * kTextureBytes;
-  for (const auto& [key, texture] : tdb.textures()) {
-    for (const std::uint32_t t : texture.texels) summary.tdb_observed_texels += texel_quality(t) > 0 ? 1U : 0U;
-  }
+  summary.tdb_bytes = tdb.texel_bytes();
+  for (const auto& [key, texture] : tdb.textures()) summary.tdb_observed_texels += observed_texels(texture);
   summary.raw_image_bytes = terrain.raw_image_bytes();
 
   for (const std::string& m : source->diagnostics().messages()) std::fprintf(stderr, "warning: %s\n", m.c_str());

@@ -105,12 +105,11 @@ int run_eval_texture(const EvalTextureArgs& args) {
   const NodeTexture* best = nullptr;
   std::size_t best_observed = 0;
   for (const auto& [key, texture] : tdb.textures()) {
-    std::size_t n = 0;
-    for (const std::uint32_t t : texture.texels) n += texel_quality(t) > 0 ? 1U : 0U;
+    const std::size_t n = observed_texels(texture);
     observed += n;
     if (n > best_observed) best = &texture, best_observed = n;
   }
-  const std::size_t tdb_bytes = tdb.size() * kTextureBytes;
+  const std::size_t tdb_bytes = tdb.texel_bytes();
   const std::size_t image_bytes = pipeline.terrain().raw_image_bytes();
   const double ratio = image_bytes > 0 ? static_cast<double>(tdb_bytes) / static_cast<double>(image_bytes) : 0.0;
 

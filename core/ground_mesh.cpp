@@ -12,6 +12,28 @@ constexpr float kHole = std::numeric_limits<float>::quiet_NaN();
 constexpr auto kCells = static_cast<std::size_t>(kNodeCellCount);
 constexpr std::size_t kInitialVoxels = 8192;  // a KITTI node gets ~5,000 ground voxels
 
+// The gap-filling rule of filled_height() for a hole at (x, y), `at` giving a cell's measured
+// height or NaN: along each axis, the nearest measured cell on either side; the gap between
+// them is the number of holes, and only gaps of at most `reach` holes are bridged, linearly;
+// the axes that bridge are averaged. NaN where none does.
+template <typename Height>
+float bridge_gap(const Height& at, int x, int y, int reach) {
+  float sum = 0.0F;
+  int axes = 0;
+  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+    float before = kHole, after = kHole;
+    int a = 1, b = 1;
+    for (; a <= reach && std::isnan(before); ++a) before = at(x - a * dx, y - a * dy);
+    for (; b <= reach && std::isnan(after); ++b) after = at(x + b * dx, y + b * dy);
+    if (std::isnan(before) || std::isnan(after)) continue;
+    const int da = a - 1, db = b - 1;  // distances to the two measured cells
+    if (da + db - 1 > reach) continue;
+    sum += before + (after - before) * static_cast<float>(da) / static_cast<float>(da + db);
+    ++axes;
+  }
+  return axes == 0 ? kHole : sum / static_cast<float>(axes);
+}
+
 }  // namespace
 
 int quad_triangles(float a, float b, float c, float d, float max_rise, std::array<std::array<int, 3>, 2>& out) {
@@ -128,23 +150,9 @@ std::optional<float> GroundMesh::filled_height(CellKey c) const {
   if (const auto h = height(c)) return h;
   const int reach = config_.max_gap_fill_cells;
   if (reach <= 0) return std::nullopt;
-  // Along each axis: the nearest measured cell on either side; the gap between them is the
-  // number of holes, and only gaps of at most `reach` holes are bridged.
-  float sum = 0.0F;
-  int axes = 0;
-  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
-    std::optional<float> before, after;
-    int a = 1, b = 1;
-    for (; a <= reach && !before; ++a) before = height({c.x - a * dx, c.y - a * dy});
-    for (; b <= reach && !after; ++b) after = height({c.x + b * dx, c.y + b * dy});
-    if (!before || !after) continue;
-    const int da = a - 1, db = b - 1;  // distances to the two measured cells
-    if (da + db - 1 > reach) continue;
-    sum += *before + (*after - *before) * static_cast<float>(da) / static_cast<float>(da + db);
-    ++axes;
-  }
-  if (axes == 0) return std::nullopt;
-  return sum / static_cast<float>(axes);
+  const float z = bridge_gap([&](int x, int y) { return height({x, y}).value_or(kHole); }, c.x, c.y, reach);
+  if (std::isnan(z)) return std::nullopt;
+  return z;
 }
 
 std::optional<std::array<std::uint8_t, 4>> GroundMesh::color(CellKey c) const {
@@ -217,23 +225,7 @@ void GroundMesh::height_grid(NodeKey k, int border, std::span<float> out, float 
   for (int ly = -border; ly < kNodeCells + border; ++ly) {
     for (int lx = -border; lx < kNodeCells + border; ++lx) {
       float value = at(lx, ly);
-      if (std::isnan(value) && reach > 0) {
-        // The same rule as filled_height().
-        float sum = 0.0F;
-        int axes = 0;
-        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
-          float before = kHole, after = kHole;
-          int a = 1, b = 1;
-          for (; a <= reach && std::isnan(before); ++a) before = at(lx - a * dx, ly - a * dy);
-          for (; b <= reach && std::isnan(after); ++b) after = at(lx + b * dx, ly + b * dy);
-          if (std::isnan(before) || std::isnan(after)) continue;
-          const int da = a - 1, db = b - 1;
-          if (da + db - 1 > reach) continue;
-          sum += before + (after - before) * static_cast<float>(da) / static_cast<float>(da + db);
-          ++axes;
-        }
-        if (axes > 0) value = sum / static_cast<float>(axes);
-      }
+      if (std::isnan(value) && reach > 0) value = bridge_gap(at, lx, ly, reach);
       out[static_cast<std::size_t>((ly + border) * side + lx + border)] = std::isnan(value) ? hole : value;
     }
   }

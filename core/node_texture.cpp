@@ -1,6 +1,13 @@
 #include "core/node_texture.hpp"
 
+#include <algorithm>
+
 namespace terrascope {
+
+std::size_t observed_texels(const NodeTexture& texture) {
+  return static_cast<std::size_t>(
+      std::count_if(texture.texels.begin(), texture.texels.end(), [](std::uint32_t t) { return texel_quality(t) > 0; }));
+}
 
 NodeTexture& TextureDatabase::get_or_create(NodeKey k) {
   auto it = textures_.find(k);

@@ -37,6 +37,9 @@ struct NodeTexture {
   explicit NodeTexture(NodeKey k) : key(k), texels(kTextureTexels, 0U) {}
 };
 
+// Texels a camera has seen (quality > 0).
+std::size_t observed_texels(const NodeTexture& texture);
+
 class TextureDatabase {
  public:
   NodeTexture& get_or_create(NodeKey k);
@@ -44,6 +47,7 @@ class TextureDatabase {
   NodeTexture* find(NodeKey k);
   const std::unordered_map<NodeKey, NodeTexture, NodeKeyHash>& textures() const { return textures_; }
   std::size_t size() const { return textures_.size(); }
+  std::size_t texel_bytes() const { return textures_.size() * kTextureBytes; }  // the raw XRGB texels
   std::size_t memory_bytes() const { return textures_.size() * (kTextureBytes + sizeof(NodeTexture)); }
 
  private:

@@ -51,6 +51,34 @@ TEST(GroundMesh, VertexHeightIsTheTopGroundVoxelOfItsCell) {
   EXPECT_FALSE(mdb.height({500, 500}));
 }
 
+TEST(GroundMesh, HeightGridIsFilledHeightAcrossNodeBorders) {
+  // Sparse cells around the corner of four nodes: measured ones, gaps of 1–3 holes, and holes
+  // with nothing near; the grid of node (0, 0) with a 2-cell border reads all four nodes.
+  GroundMesh mdb;
+  for (std::int32_t y = -6; y < 134; ++y) {
+    for (std::int32_t x = -6; x < 134; ++x) {
+      if ((x * 7 + y * 13) % 5 == 0 || (x % 4 == 0 && y % 3 == 0)) {
+        mdb.add(ground_voxel(x, y, 0, 0.01F * static_cast<float>((x * 31 + y * 17) % 23)));
+      }
+    }
+  }
+  constexpr int kBorder = 2, kSide = kNodeCells + 2 * kBorder;
+  std::vector<float> grid(kSide * kSide);
+  mdb.height_grid({0, 0}, kBorder, grid, -99.0F);
+  std::size_t filled = 0, holes = 0;
+  for (int ly = -kBorder; ly < kNodeCells + kBorder; ++ly) {
+    for (int lx = -kBorder; lx < kNodeCells + kBorder; ++lx) {
+      const float g = grid[static_cast<std::size_t>((ly + kBorder) * kSide + lx + kBorder)];
+      const auto want = mdb.filled_height({lx, ly});
+      ASSERT_EQ(g, want.value_or(-99.0F)) << lx << ", " << ly;
+      filled += want && !mdb.height({lx, ly}) ? 1U : 0U;
+      holes += want ? 0U : 1U;
+    }
+  }
+  EXPECT_GT(filled, 1000U);  // the scene exercises the gap filling…
+  EXPECT_GT(holes, 100U);    // …and leaves holes
+}
+
 TEST(GroundMesh, NodesAppearWhenAVoxelFallsOutsideTheExistingOnes) {
   GroundMesh mdb;
   mdb.add(ground_voxel(10, 10, 0, 0.0F));
