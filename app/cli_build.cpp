@@ -8,16 +8,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli_exports.hpp"
 #include "app/cli_output.hpp"
 #include "core/build_summary.hpp"
 #include "core/error.hpp"
-#include "core/gltf_export.hpp"
 #include "core/kitti_raw_reader.hpp"
 #include "core/sim/drives.hpp"
 #include "core/terrain_pipeline.hpp"
-#include "core/terrain_ply.hpp"
-#include "core/obj_export.hpp"
-#include "core/top_view.hpp"
+#include "core/process_memory.hpp"
+#include "core/terrain_at_time.hpp"
 #include "gpu/texture_backend.hpp"
 
 namespace terrascope::cli {
@@ -30,7 +29,20 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
-  cmd->add_option("--out", args.out_dir, "Folder for voxels.ply, ground.glb and summary.json")->required();
+  auto* out = cmd->add_option("--out", args.out_dir, "Folder for voxels.ply, ground.glb and summary.json");
+  auto* map = cmd->add_option("--map", args.map_path,
+                              "Write the map to this terrain store (created, or continued when it holds a map); "
+                              "memory stays flat, nodes are paged");
+  cmd->callback([out, map] {
+    if (out->count() == 0 && map->count() == 0) throw CLI::RequiredError("--out or --map");
+  });
+  cmd->add_option("--rss-every", args.rss_period_s, "Sample resident memory every this many seconds of log")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--texture-versions", args.texture_version_s,
+                  "Keep a node texture version at most this often (seconds) in the map")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--texture-codec", args.texture_codec, "Node textures in the map: zstd (default) or png")
+      ->check(CLI::IsMember({"zstd", "png"}));
   cmd->add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
   cmd->add_option("--method", args.method, "Ground segmentation: local (default) or paper (global histogram)")
       ->check(CLI::IsMember({"local", "paper"}));
@@ -66,9 +78,11 @@ int run_build(const BuildArgs& args) {
     return 2;
   }
   const fs::path out_dir(args.out_dir);
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw IoError(out_dir.string() + ": cannot create the output folder: " + ec.message());
+  if (!args.out_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    if (ec) throw IoError(out_dir.string() + ": cannot create the output folder: " + ec.message());
+  }
 
   std::unique_ptr<BatchSource> source = open_source(args);
   PipelineConfig config;
@@ -80,14 +94,35 @@ int run_build(const BuildArgs& args) {
     config.make_painter = gpu::texture_painter_factory(*gpu::parse_texture_backend(args.texture),
                                                        [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   }
+  if (!args.map_path.empty()) {
+    StoreConfig store;
+    store.path = args.map_path;
+    store.source_name = source->name();
+    store.texture_version_period_ns = static_cast<std::int64_t>(args.texture_version_s * 1e9);
+    store.texture_codec = args.texture_codec == "png" ? TextureCodec::kPng : TextureCodec::kZstd;
+    config.store = store;
+  }
   TerrainPipeline pipeline(*source, config);
 
   BuildSummary summary;
   summary.source = source->name();
+  summary.map_path = args.map_path;
+  double next_rss_s = 0.0;
   const PipelineTotals totals = pipeline.run([&](const BatchReport& report) {
     summary.add(report);
     if (!args.quiet) std::printf("%s\n", format_build_line(report, summary.first_stamp_ns).c_str());
+    if (report.store.durable && !args.quiet) {
+      // What a supervisor (or the crash test) may rely on: this batch is in the map file.
+      std::printf("durable %lld\n", static_cast<long long>(report.store.map_index));
+      std::fflush(stdout);
+    }
+    if (summary.log_duration_s >= next_rss_s) {
+      if (const auto rss = resident_set_bytes()) summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
+      next_rss_s += args.rss_period_s;
+    }
   });
+  if (const auto rss = resident_set_bytes()) summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
+  summary.store_queue_high_water = totals.store_queue_high_water;
   summary.wall_s = totals.wall_s;
   summary.batches_dropped = totals.batches_dropped;
   const TerrainBuilder& terrain = pipeline.terrain();
@@ -95,6 +130,7 @@ int run_build(const BuildArgs& args) {
   for (const auto& [key, node] : terrain.mdb().nodes())
     summary.ground_cells += static_cast<std::size_t>(node.measured_cells);
   summary.warnings = source->diagnostics().total() + pipeline.diagnostics().total();
+  if (!args.map_path.empty()) summary.nodes = static_cast<std::size_t>(MapStore(args.map_path, MapOpen::kView).info().nodes);
   const TextureDatabase& tdb = pipeline.tdb();
   summary.painter = totals.painter;
   summary.tdb_textures = tdb.size();
@@ -116,43 +152,29 @@ int run_build(const BuildArgs& args) {
   }
   std::printf("%s", summary.to_text().c_str());
 
-  // Exports: every voxel (PDB chunks and the ground voxels of the MDB nodes), the node meshes.
-  std::vector<std::span<const ColoredVoxel>> voxels;
-  std::vector<std::span<const ColoredVoxel>> nonground;
-  for (const auto& [key, chunk] : terrain.pdb().chunks()) {
-    voxels.emplace_back(chunk.voxels);
-    nonground.emplace_back(chunk.voxels);
-  }
-  for (const auto& [key, node] : terrain.mdb().nodes()) voxels.emplace_back(node.voxels);
-  std::vector<NodeMesh> meshes;
-  meshes.reserve(terrain.mdb().nodes().size());
-  for (const auto& [key, node] : terrain.mdb().nodes()) meshes.push_back(terrain.mdb().build_mesh(key));
+  if (!args.out_dir.empty()) write_text_file(out_dir / "summary.json", summary.to_json());
+  if (!args.out_dir.empty()) std::printf("wrote %s\n", (out_dir / "summary.json").c_str());
+  if (args.out_dir.empty()) return 0;
 
-  const double cell = config.terrain.mesh.cell_size_m;
-  write_terrain_ply(out_dir / "voxels.ply", voxels);
-  std::printf("wrote %s\n", (out_dir / "voxels.ply").c_str());
-  if (texturing) {
-    write_ground_glb(out_dir / "ground.glb", meshes, &tdb, GlbOptions{.cell_size_m = cell});
-    write_ground_glb(out_dir / "ground-colormesh.glb", meshes);
-    const ObjFiles obj = write_ground_obj(out_dir, meshes, &tdb, ObjOptions{.cell_size_m = cell});
-    std::printf("wrote %s (textured), %s, %s + %s + %zu textures\n", (out_dir / "ground.glb").c_str(),
-                (out_dir / "ground-colormesh.glb").c_str(), obj.obj.c_str(), obj.mtl.c_str(), obj.texture_files);
-  } else {
-    write_ground_glb(out_dir / "ground.glb", meshes);
-    std::printf("wrote %s (color mesh)\n", (out_dir / "ground.glb").c_str());
+  // Exports: every voxel (PDB chunks and the ground voxels of the MDB nodes), the node meshes —
+  // from memory, or with a map from the store (memory holds only the resident nodes).
+  TerrainExport e;
+  e.top_view_path = args.top_view_path;
+  e.color_mesh_top_view_path = args.color_mesh_top_view_path;
+  if (args.map_path.empty()) {
+    for (const auto& [key, chunk] : terrain.pdb().chunks()) e.nonground.emplace_back(chunk.voxels);
+    e.mdb = &terrain.mdb();
+    e.tdb = texturing ? &tdb : nullptr;
+    write_terrain_exports(out_dir, e);
+    return 0;
   }
-  write_text_file(out_dir / "summary.json", summary.to_json());
-  std::printf("wrote %s\n", (out_dir / "summary.json").c_str());
-  if (!args.top_view_path.empty()) {
-    TopViewOptions options;
-    if (texturing) options.textures = &tdb, options.cell_size_m = cell;
-    write_top_view_png(args.top_view_path, render_top_view(meshes, nonground, options));
-    std::printf("wrote %s%s\n", args.top_view_path.c_str(), texturing ? " (textures)" : "");
-  }
-  if (!args.color_mesh_top_view_path.empty()) {
-    write_top_view_png(args.color_mesh_top_view_path, render_top_view(meshes, nonground, TopViewOptions{}));
-    std::printf("wrote %s (color mesh)\n", args.color_mesh_top_view_path.c_str());
-  }
+  const MapStore store(args.map_path, MapOpen::kView);
+  const std::vector<NodeKey> keys = store.node_keys();
+  const TerrainState state = terrain_at(store, keys, INT64_MAX, config.terrain.mesh);
+  e.nonground.emplace_back(state.nonground);
+  e.mdb = &state.mdb;
+  e.tdb = texturing ? &state.tdb : nullptr;
+  write_terrain_exports(out_dir, e);
   return 0;
 }
 

@@ -2,7 +2,7 @@
 // `terrascope-cli build`: the terrain pipeline over a log — registration, ground segmentation,
 // PDB, MDB, TDB — with per-batch stage timings, the exports (voxels.ply, ground.glb with the
 // node textures, ground.obj + .mtl + textures/, ground-colormesh.glb), a summary.json and
-// optionally top-view images.
+// optionally top-view images; with --map the terrain store (paging, durable batches).
 
 #include <cstdint>
 #include <string>
@@ -19,6 +19,10 @@ struct BuildArgs {
   double camera_rate_hz = 2.0;  // simulator cameras
   std::uint64_t seed = 1;       // simulator world and navigation
   std::string out_dir;
+  std::string map_path;             // write (or continue) this map file
+  double rss_period_s = 30.0;       // resident memory sampled every this many seconds of log
+  double texture_version_s = 1.0;   // texture versions kept at most this often per node
+  std::string texture_codec = "zstd";
   std::string top_view_path;
   std::string method = "local";  // local | paper
   std::string texture = "auto";  // cpu | gl | auto | off

@@ -18,6 +18,7 @@ add_library(terrascope_core
   kitti_oxts.cpp
   kitti_raw_reader.cpp
   kitti_raw_writer.cpp
+  map_store.cpp
   nmea.cpp
   occlusion_scene.cpp
   node_texture.cpp
@@ -26,10 +27,12 @@ add_library(terrascope_core
   pcap_writer.cpp
   ply_writer.cpp
   pose.cpp
+  process_memory.cpp
   pose_sanity.cpp
   registration.cpp
   registration_run.cpp
   run_summary.cpp
+  store_codec.cpp
   sim/materials.cpp
   sim/nav_sim.cpp
   sim/route.cpp
@@ -40,8 +43,10 @@ add_library(terrascope_core
   sim/vehicle.cpp
   sim/world.cpp
   sim/world_layout.cpp
+  terrain_pager.cpp
   terrain_pipeline.cpp
   terrain_ply.cpp
+  terrain_at_time.cpp
   terrain_builder.cpp
   text_parse.cpp
   texture_eval.cpp
@@ -59,5 +64,5 @@ add_library(terrascope::core ALIAS terrascope_core)
 target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrascope_core
   PUBLIC Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF)
+  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF SQLite::SQLite3 PkgConfig::ZSTD)
 terrascope_set_warnings(terrascope_core)

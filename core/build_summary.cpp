@@ -1,5 +1,6 @@
 #include "core/build_summary.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -40,6 +41,14 @@ void BuildSummary::add(const BatchReport& r) {
   texture_jobs += r.texture.jobs;
   views_seeing_nothing += r.terrain.views_seeing_nothing;
   texels_painted += r.texture.texels_painted;
+  if (r.store.durable) {
+    ++durable_batches;
+    store_write_ms.push_back(r.store.write_ms);
+    max_store_queue_depth = std::max(max_store_queue_depth, r.store.queue_depth);
+    paging = r.store.paging;
+    max_resident_nodes = std::max(max_resident_nodes, paging.resident_nodes);
+    max_resident_textures = std::max(max_resident_textures, paging.resident_textures);
+  }
 }
 
 std::string BuildSummary::to_json() const {
@@ -74,6 +83,26 @@ std::string BuildSummary::to_json() const {
                   {"observed_texels", tdb_observed_texels},
                   {"raw_image_bytes", raw_image_bytes},
                   {"tdb_to_image_ratio", raw_image_bytes > 0 ? static_cast<double>(tdb_bytes) / static_cast<double>(raw_image_bytes) : 0.0}};
+  if (!map_path.empty()) {
+    j["store"] = {{"map", map_path},
+                  {"durable_batches", durable_batches},
+                  {"median_write_ms", median(store_write_ms)},
+                  {"max_write_ms", store_write_ms.empty() ? 0.0 : *std::max_element(store_write_ms.begin(), store_write_ms.end())},
+                  {"queue_high_water", store_queue_high_water},
+                  {"max_queue_depth", max_store_queue_depth},
+                  {"max_resident_nodes", max_resident_nodes},
+                  {"max_resident_textures", max_resident_textures},
+                  {"nodes_loaded", paging.nodes_loaded},
+                  {"nodes_evicted", paging.nodes_evicted},
+                  {"textures_loaded", paging.textures_loaded},
+                  {"textures_evicted", paging.textures_evicted},
+                  {"flag_bits_restored", paging.bits_restored}};
+  }
+  if (!rss_mb.empty()) {
+    nlohmann::json series = nlohmann::json::array();
+    for (const auto& [t, mb] : rss_mb) series.push_back({{"t_s", t}, {"rss_mb", mb}});
+    j["rss_over_time"] = series;
+  }
   j["log_duration_s"] = log_duration_s;
   j["wall_s"] = wall_s;
   j["real_time_factor"] = real_time_factor();
@@ -125,6 +154,19 @@ std::string BuildSummary::to_text() const {
                   tdb_textures > 0 ? 100.0 * static_cast<double>(tdb_observed_texels) / (static_cast<double>(tdb_textures) * kTextureTexels) : 0.0,
                   static_cast<double>(raw_image_bytes) / 1e6,
                   raw_image_bytes > 0 ? 100.0 * static_cast<double>(tdb_bytes) / static_cast<double>(raw_image_bytes) : 0.0);
+    text += buf;
+  }
+  if (!map_path.empty()) {
+    std::snprintf(buf, sizeof buf,
+                  "  store %s: %zu batches durable; write %.2f ms median, queue high water %zu; resident at most %zu "
+                  "nodes, %zu textures; %zu nodes and %zu textures read back, %zu flag-map bits restored\n",
+                  map_path.c_str(), durable_batches, median(store_write_ms), store_queue_high_water, max_resident_nodes,
+                  max_resident_textures, paging.nodes_loaded, paging.textures_loaded, paging.bits_restored);
+    text += buf;
+  }
+  if (!rss_mb.empty()) {
+    std::snprintf(buf, sizeof buf, "  resident memory: %.0f MB at %.0f s, %.0f MB at the end (%.0f s)\n", rss_mb.front().second,
+                  rss_mb.front().first, rss_mb.back().second, rss_mb.back().first);
     text += buf;
   }
   return text;

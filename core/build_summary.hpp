@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/median.hpp"
@@ -47,6 +48,16 @@ struct BuildSummary {
   std::uint64_t tdb_bytes = 0;         // the textures in memory (raw XRGB)
   std::uint64_t tdb_observed_texels = 0;
   std::uint64_t raw_image_bytes = 0;   // of the images that were used
+  // The terrain store (build --map).
+  std::string map_path;
+  std::size_t durable_batches = 0;
+  std::size_t store_queue_high_water = 0;
+  std::vector<double> store_write_ms;
+  std::size_t max_store_queue_depth = 0;
+  PagingStats paging;  // the last batch's
+  std::size_t max_resident_nodes = 0, max_resident_textures = 0;
+  // Resident memory over the drive: (log seconds, MB), sampled by the caller.
+  std::vector<std::pair<double, double>> rss_mb;
   double log_duration_s = 0.0;
   double wall_s = 0.0;
   StageTimes times;

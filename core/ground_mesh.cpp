@@ -178,6 +178,16 @@ std::vector<NodeKey> GroundMesh::take_dirty() {
   return std::exchange(dirty_, {});
 }
 
+std::optional<GroundNode> GroundMesh::remove(NodeKey k) {
+  const auto it = nodes_.find(k);
+  if (it == nodes_.end()) return std::nullopt;
+  if (last_ == &it->second) last_ = nullptr;
+  if (it->second.dirty) std::erase(dirty_, k);
+  std::optional<GroundNode> node(std::move(it->second));
+  nodes_.erase(it);
+  return node;
+}
+
 Eigen::Vector2f GroundMesh::cell_center_m(CellKey c) const {
   const double mu = config_.cell_size_m;
   return {static_cast<float>((c.x + 0.5) * mu), static_cast<float>((c.y + 0.5) * mu)};

@@ -104,6 +104,8 @@ class GroundMesh {
   GroundNode* find(NodeKey k);
   const std::unordered_map<NodeKey, GroundNode, NodeKeyHash>& nodes() const { return nodes_; }
   std::vector<NodeKey> take_dirty();  // nodes changed since the last call
+  // Drops a node from memory (the terrain store keeps its voxels and colors); returns it.
+  std::optional<GroundNode> remove(NodeKey k);
   // For code that edits a node's arrays directly: bumps its revision and lists it as dirty.
   void mark_changed(GroundNode& node);
 

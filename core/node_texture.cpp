@@ -1,6 +1,7 @@
 #include "core/node_texture.hpp"
 
 #include <algorithm>
+#include <utility>
 
 namespace terrascope {
 
@@ -23,6 +24,19 @@ const NodeTexture* TextureDatabase::find(NodeKey k) const {
 NodeTexture* TextureDatabase::find(NodeKey k) {
   const auto it = textures_.find(k);
   return it == textures_.end() ? nullptr : &it->second;
+}
+
+NodeTexture& TextureDatabase::insert(NodeTexture texture) {
+  const NodeKey k = texture.key;
+  return textures_.insert_or_assign(k, std::move(texture)).first->second;
+}
+
+std::optional<NodeTexture> TextureDatabase::remove(NodeKey k) {
+  const auto it = textures_.find(k);
+  if (it == textures_.end()) return std::nullopt;
+  std::optional<NodeTexture> texture(std::move(it->second));
+  textures_.erase(it);
+  return texture;
 }
 
 }  // namespace terrascope

@@ -8,6 +8,7 @@
 // rows run north (texel row ty = 0 is the node's south edge).
 
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -45,6 +46,10 @@ class TextureDatabase {
   NodeTexture& get_or_create(NodeKey k);
   const NodeTexture* find(NodeKey k) const;
   NodeTexture* find(NodeKey k);
+  // Adds a texture (one read back from the terrain store); replaces one of the same key.
+  NodeTexture& insert(NodeTexture texture);
+  // Drops a texture from memory (the terrain store keeps it); returns it.
+  std::optional<NodeTexture> remove(NodeKey k);
   const std::unordered_map<NodeKey, NodeTexture, NodeKeyHash>& textures() const { return textures_; }
   std::size_t size() const { return textures_.size(); }
   std::size_t texel_bytes() const { return textures_.size() * kTextureBytes; }  // the raw XRGB texels

@@ -109,8 +109,10 @@ BatchRegistration Registration::process(const SensorBatch& batch) {
     if (!centred_) {
       flag_map_.recenter(flag_map_.key_of(sensor));  // the first pose places the window
       centred_ = true;
+      if (window_moved_) window_moved_(flag_map_, std::nullopt);
     } else {
-      flag_map_.maybe_shift(sensor);
+      const VoxelKey previous = flag_map_.center();
+      if (flag_map_.maybe_shift(sensor) && window_moved_) window_moved_(flag_map_, previous);
     }
   }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -60,6 +61,13 @@ class Registration {
 
   BatchRegistration process(const SensorBatch& batch);
 
+  // Called whenever the flag-map window has moved (placed, for the first pose, or recentred),
+  // before the batch's points are inserted, with the centre it had before (none the first
+  // time). The terrain store pages nodes in and sets the bits of the voxels it already holds,
+  // so a revisited place adds no duplicate voxels.
+  using WindowMovedHook = std::function<void(FlagMap&, const std::optional<VoxelKey>& previous_center)>;
+  void set_window_moved_hook(WindowMovedHook hook) { window_moved_ = std::move(hook); }
+
   const FlagMap& flag_map() const { return flag_map_; }
   const Trajectory& trajectory() const { return trajectory_; }
   // The world frame; empty until the anchor is known.
@@ -89,6 +97,7 @@ class Registration {
   std::size_t nav_rejected_ = 0;
   std::size_t batches_rejected_ = 0;
   bool centred_ = false;
+  WindowMovedHook window_moved_;
 };
 
 }  // namespace terrascope

@@ -174,7 +174,31 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
     paint_views(*views, in_view, stats);
     stats.visibility_ms = ms_since(t0);
   }
+  batch_voxels_ = std::move(colored);
   return stats;
+}
+
+std::vector<ColoredVoxel> TerrainBuilder::evict(NodeKey key) {
+  std::vector<ColoredVoxel> voxels = pdb_.remove(key);
+  if (std::optional<GroundNode> node = mdb_.remove(key)) {
+    voxels.insert(voxels.end(), node->voxels.begin(), node->voxels.end());
+  }
+  return voxels;
+}
+
+void TerrainBuilder::restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what) {
+  GroundNode* node = nullptr;
+  for (const ColoredVoxel& v : voxels) {
+    if (v.cls == VoxelClass::kGround) {
+      node = &mdb_.add(v);
+    } else {
+      pdb_.add(v);
+    }
+  }
+  if (node != nullptr && colors != nullptr) {
+    decode_node_colors(*colors, *node, what);
+    mdb_.mark_changed(*node);
+  }
 }
 
 std::vector<NodeKey> TerrainBuilder::nodes_in_view(const BatchViews& views) const {

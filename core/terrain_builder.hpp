@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include "core/pose.hpp"
 #include "core/registration.hpp"
 #include "core/sensor_batch.hpp"
+#include "core/store_codec.hpp"
 #include "core/voxel_map.hpp"
 
 namespace terrascope {
@@ -88,6 +90,15 @@ class TerrainBuilder {
   const std::vector<std::size_t>& colored_by_camera() const { return colored_by_camera_; }
   std::size_t camera_batches() const { return camera_batches_; }  // batches whose images were usable
   std::size_t raw_image_bytes() const { return raw_image_bytes_; }  // of the usable images so far
+  // The last add()'s new voxels, ground and nonground, with their classes and colors.
+  const std::vector<ColoredVoxel>& batch_voxels() const { return batch_voxels_; }
+
+  // Paging (core/terrain_pager.hpp). evict() drops a node's ground and its PDB chunk from
+  // memory and returns their voxels, in registration order within each; restore() brings a
+  // node back from its stored voxels (the mesh is their replay) and color-mesh colors.
+  std::vector<ColoredVoxel> evict(NodeKey key);
+  void restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what);
+
   // The texture jobs of the batches added since the last call, in order.
   std::vector<TextureJob> take_texture_jobs() { return std::exchange(jobs_, {}); }
 
@@ -108,6 +119,7 @@ class TerrainBuilder {
   OcclusionScene occlusion_;
   WorkerPool pool_;
   std::vector<TextureJob> jobs_;
+  std::vector<ColoredVoxel> batch_voxels_;
   std::size_t raw_image_bytes_ = 0;
   std::uint64_t next_images_id_ = 1;
   std::vector<std::size_t> colored_by_camera_;

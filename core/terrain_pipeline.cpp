@@ -1,6 +1,8 @@
 #include "core/terrain_pipeline.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -22,8 +24,14 @@ struct ReadBatch {
 };
 
 struct TextureWork {
-  BatchReport report;
+  std::optional<BatchReport> report;  // none: the final flush
   std::vector<TextureJob> jobs;
+  std::optional<StoreBatch> store;
+};
+
+struct StoreWork {
+  std::optional<BatchReport> report;
+  StoreBatch batch;
 };
 
 TerrainConfig terrain_config(const PipelineConfig& config) {
@@ -50,8 +58,53 @@ class FirstError {
 
 }  // namespace
 
+TerrainPipeline::Opened TerrainPipeline::open_store(PipelineConfig config) {
+  Opened opened{std::move(config), nullptr};
+  if (!opened.config.store) return opened;
+  const StoreConfig& sc = *opened.config.store;
+  opened.writer = std::make_unique<MapStore>(sc.path, MapOpen::kWrite);
+  MapStore& store = *opened.writer;
+  auto text = [](double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.9g", v);
+    return std::string(buffer);
+  };
+  // A map continues only with the grid it was made with, around the same anchor.
+  const std::string voxel = text(opened.config.registration.flag_map.voxel_size_m);
+  const std::string cell = text(opened.config.terrain.mesh.cell_size_m);
+  if (const auto stored = store.meta("voxel_size_m"); stored && *stored != voxel) {
+    throw StoreError(sc.path.string() + ": the map was made with " + *stored + " m voxels, not " + voxel + " m");
+  }
+  if (const auto stored = store.meta("cell_size_m"); stored && *stored != cell) {
+    throw StoreError(sc.path.string() + ": the map was made with " + *stored + " m cells, not " + cell + " m");
+  }
+  store.set_meta("voxel_size_m", voxel);
+  store.set_meta("cell_size_m", cell);
+  if (opened.config.make_painter) store.set_meta("textures", "on");
+  if (const std::optional<Geodetic> anchor = store.anchor()) opened.config.registration.anchor = anchor;
+  store.set_texture_version_period(sc.texture_version_period_ns);
+  store.set_texture_codec(sc.texture_codec);
+  store.begin_session(sc.source_name);
+  return opened;
+}
+
 TerrainPipeline::TerrainPipeline(BatchSource& source, PipelineConfig config)
-    : source_(source), config_(config), registration_(config.registration), terrain_(terrain_config(config)) {}
+    : TerrainPipeline(source, open_store(std::move(config))) {}
+
+TerrainPipeline::TerrainPipeline(BatchSource& source, Opened opened)
+    : source_(source),
+      config_(std::move(opened.config)),
+      registration_(config_.registration),
+      terrain_(terrain_config(config_)),
+      writer_(std::move(opened.writer)) {
+  if (writer_) {
+    first_map_index_ = writer_->next_batch_index();
+    anchor_stored_ = writer_->anchor().has_value();
+    committed_.store(first_map_index_ - 1);
+  }
+}
+
+TerrainPipeline::~TerrainPipeline() = default;
 
 PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)>& on_batch) {
   const auto t_start = Clock::now();
@@ -60,7 +113,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   BoundedQueue<ReadBatch> batches(config_.queue_capacity, policy);
   BoundedQueue<BatchReport> reports(64);  // small records; lossless
   const bool texturing = static_cast<bool>(config_.make_painter);
+  const bool storing = writer_ != nullptr;
   BoundedQueue<TextureWork> texture_work(config_.texture_queue_capacity);  // lossless: jobs are small
+  BoundedQueue<StoreWork> store_work(storing ? config_.store->queue_capacity : 1);
   std::string painter_name;
   FirstError error;
   // A stage failed: keep its error, stop the source and unblock every queue.
@@ -69,9 +124,20 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     stop_.store(true);
     batches.close();
     texture_work.close();
+    store_work.close();
+  };
+  // Where a stage's finished batch goes next: the texture stage, the store, or the reports.
+  auto to_store_or_reports = [&](std::optional<BatchReport> report, std::optional<StoreBatch> batch) {
+    if (storing) return store_work.push({std::move(report), std::move(*batch)});
+    return !report || reports.push(std::move(*report));
   };
   std::size_t count = source_.size();
   if (config_.max_batches > 0) count = std::min(count, config_.max_batches);
+  const PagingConfig paging = [&] {
+    PagingConfig p = storing ? config_.store->paging : PagingConfig{};
+    p.node_size_m = kNodeCells * config_.terrain.mesh.cell_size_m;
+    return p;
+  }();
 
   std::thread source_thread([&] {
     try {
@@ -89,6 +155,14 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
 
   std::thread terrain_thread([&] {
     try {
+      std::optional<TerrainPager> pager;
+      if (storing) {
+        pager.emplace(terrain_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, paging);
+        registration_.set_window_moved_hook(
+            [&](FlagMap& map, const std::optional<VoxelKey>& previous) { pager->on_window_moved(map, previous); });
+      }
+      std::int64_t map_index = first_map_index_;
+      bool finished = true;
       while (auto item = batches.pop()) {
         const SensorBatch& batch = item->batch;
         BatchReport report;
@@ -103,17 +177,50 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         report.counters = r.counters;
         report.registration_ms = r.elapsed_ms;
         report.terrain = terrain_.add(batch, r, registration_.trajectory(), &diagnostics_);
+        std::optional<StoreBatch> stored;
+        if (pager) {
+          stored.emplace();
+          stored->index = map_index++;
+          stored->stamp_ns = batch.stamp_ns;
+          stored->T_world_lidar = r.T_world_lidar;
+          if (!anchor_stored_ && registration_.world()) {
+            stored->anchor = registration_.world()->anchor();
+            anchor_stored_ = true;
+          }
+          pager->after_batch(registration_.flag_map(), stored->index, batch.stamp_ns, *stored);
+          report.store.map_index = stored->index;
+          report.store.paging = pager->stats();
+        }
+        bool pushed = false;
         if (texturing) {
-          if (!texture_work.push({std::move(report), terrain_.take_texture_jobs()})) break;
-        } else if (!reports.push(std::move(report))) {
+          pushed = texture_work.push({std::move(report), terrain_.take_texture_jobs(), std::move(stored)});
+        } else {
+          pushed = to_store_or_reports(std::move(report), std::move(stored));
+        }
+        if (!pushed) {
+          finished = false;
           break;
+        }
+      }
+      if (pager && finished && !stop_.load()) {
+        StoreBatch flush;
+        flush.is_batch = false;
+        flush.index = map_index;
+        pager->finish(flush);
+        if (texturing) {
+          texture_work.push({std::nullopt, {}, std::move(flush)});
+        } else {
+          to_store_or_reports(std::nullopt, std::move(flush));
         }
       }
     } catch (...) {
       fail();
     }
+    registration_.set_window_moved_hook({});
     if (texturing) {
       texture_work.close();
+    } else if (storing) {
+      store_work.close();
     } else {
       reports.close();
     }
@@ -125,12 +232,19 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
       try {
         const std::unique_ptr<TexturePainter> painter = config_.make_painter();
         painter_name = painter->name();
+        std::optional<TexturePager> pager;
+        if (storing) pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, paging);
         while (auto work = texture_work.pop()) {
-          TextureBatchStats& stats = work->report.texture;
+          if (!work->report) {  // the final flush
+            if (pager && work->store) pager->finish(*work->store);
+            if (!to_store_or_reports(std::nullopt, std::move(work->store))) break;
+            continue;
+          }
+          TextureBatchStats& stats = work->report->texture;
           const auto t0 = Clock::now();
           for (const TextureJob& job : work->jobs) {
             const std::size_t before = tdb_.size();
-            NodeTexture& texture = tdb_.get_or_create(job.key);
+            NodeTexture& texture = pager ? pager->texture(job.key) : tdb_.get_or_create(job.key);
             stats.textures_created += tdb_.size() - before;
             const std::size_t painted = painter->paint(job, texture.texels);
             if (painted > 0) {
@@ -142,7 +256,46 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           }
           stats.paint_ms = ms_between(t0, Clock::now());
           stats.tdb_textures = tdb_.size();
-          if (!reports.push(std::move(work->report))) break;
+          if (pager && work->store) {
+            StoreBatch& b = *work->store;
+            const Eigen::Vector2d robot = b.T_world_lidar ? Eigen::Vector2d(b.T_world_lidar->translation().head<2>())
+                                                          : Eigen::Vector2d(std::nan(""), std::nan(""));
+            if (b.T_world_lidar) pager->after_batch(robot, b.index, b.stamp_ns, b);
+            work->report->store.paging.resident_textures = tdb_.size();
+            work->report->store.paging.textures_loaded = pager->loaded();
+            work->report->store.paging.textures_evicted = pager->evicted();
+          }
+          if (!to_store_or_reports(std::move(work->report), std::move(work->store))) break;
+        }
+      } catch (...) {
+        fail();
+      }
+      if (storing) {
+        store_work.close();
+      } else {
+        reports.close();
+      }
+    });
+  }
+
+  std::thread store_thread;
+  if (storing) {
+    store_thread = std::thread([&] {
+      try {
+        while (auto work = store_work.pop()) {
+          const std::size_t depth = store_work.size();
+          const auto t0 = Clock::now();
+          writer_->write(work->batch);
+          if (work->batch.is_batch) committed_.store(work->batch.index);
+          if (!work->report) continue;
+          StoreBatchStats& stats = work->report->store;
+          stats.durable = true;
+          stats.write_ms = ms_between(t0, Clock::now());
+          stats.queue_depth = depth;
+          stats.voxels = work->batch.voxels.size();
+          stats.node_colors = work->batch.node_colors.size();
+          stats.textures = work->batch.textures.size();
+          if (!reports.push(std::move(*work->report))) break;
         }
       } catch (...) {
         fail();
@@ -167,7 +320,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   source_thread.join();
   terrain_thread.join();
   if (texture_thread.joinable()) texture_thread.join();
+  if (store_thread.joinable()) store_thread.join();
   totals.texture_queue_high_water = texture_work.high_water();
+  totals.store_queue_high_water = store_work.high_water();
   totals.painter = painter_name;
   totals.batches_dropped = batches.dropped();
   totals.queue_high_water = batches.high_water();

@@ -38,6 +38,17 @@ std::vector<NodeKey> VoxelMap::take_dirty() {
   return std::exchange(dirty_, {});
 }
 
+std::vector<ColoredVoxel> VoxelMap::remove(NodeKey k) {
+  const auto it = chunks_.find(k);
+  if (it == chunks_.end()) return {};
+  std::vector<ColoredVoxel> voxels = std::move(it->second.voxels);
+  if (last_ == &it->second) last_ = nullptr;
+  if (it->second.dirty) std::erase(dirty_, k);
+  size_ -= voxels.size();
+  chunks_.erase(it);
+  return voxels;
+}
+
 std::size_t VoxelMap::memory_bytes() const {
   std::size_t bytes = chunks_.size() * (sizeof(VoxelChunk) + sizeof(NodeKey) + 2 * sizeof(void*));
   for (const auto& [key, chunk] : chunks_) bytes += chunk.voxels.capacity() * sizeof(ColoredVoxel);

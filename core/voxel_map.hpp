@@ -45,6 +45,8 @@ class VoxelMap {
   std::size_t size() const { return size_; }
   // Chunks changed since the last call, in no particular order.
   std::vector<NodeKey> take_dirty();
+  // Drops a chunk from memory (the terrain store keeps it); returns its voxels.
+  std::vector<ColoredVoxel> remove(NodeKey k);
   std::size_t memory_bytes() const;
 
  private:
