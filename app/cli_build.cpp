@@ -48,6 +48,8 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
       ->check(CLI::IsMember({"local", "paper"}));
   cmd->add_option("--camera-rate", args.camera_rate_hz, "Simulator camera rate in Hz")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args.seed, "Simulator world and navigation seed");
+  cmd->add_option("--speed", args.speed_mps, "Simulator route speed in m/s (default 3.87, at most 8)")
+      ->check(CLI::Range(0.5, 8.0));
   cmd->add_option("--texture", args.texture,
                   "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
                   "be had (auto, the default), or not at all (off: the color mesh only)")
@@ -65,6 +67,7 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     sim::SimConfig config = *sim::standard_drive("default", args.seed, args.sim_seconds);
     config.render_cameras = !args.no_color;
     config.camera_rate_hz = args.camera_rate_hz;
+    if (args.speed_mps > 0.0) config.vehicle.route_speed_mps = args.speed_mps;
     return std::make_unique<sim::SimSource>(config);
   }
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});

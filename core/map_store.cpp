@@ -102,7 +102,10 @@ class Statement {
   [[noreturn]] void fail(const char* what) {
     const int rc = sqlite3_errcode(db_);
     std::string message = where_ + ": " + what + " failed: " + sqlite3_errmsg(db_);
+    if (rc == SQLITE_NOTADB) message = where_ + ": not a Terrascope map (not an SQLite database)";
+    if (rc == SQLITE_CORRUPT) message = where_ + ": the map file is damaged (" + sqlite3_errmsg(db_) + ")";
     if (rc == SQLITE_FULL) message += " (the disk or the file size limit is full)";
+    if (rc == SQLITE_IOERR) message += " (the disk may be full, or failing)";
     sqlite3_reset(stmt_);
     throw StoreError(message);
   }
@@ -141,6 +144,7 @@ struct MapStore::Impl {
       std::string message = where + ": " + what + " failed: " + (error ? error : sqlite3_errstr(rc));
       sqlite3_free(error);
       if (rc == SQLITE_FULL) message += " (the disk or the file size limit is full)";
+      if (rc == SQLITE_IOERR) message += " (the disk may be full, or failing)";
       if (rc == SQLITE_NOTADB) message = where + ": not a Terrascope map (not an SQLite database)";
       if (rc == SQLITE_CORRUPT) message = where + ": the map file is damaged (" + what + ")";
       throw StoreError(message);

@@ -29,6 +29,7 @@ add_executable(terrascope_core_tests
   unit/test_ground_accuracy.cpp
   unit/test_terrain_builder.cpp
   unit/test_terrain_pipeline.cpp
+  unit/test_map_store.cpp
   unit/test_texture_mapping.cpp
   support/texture_scene.cpp
   unit/test_nmea.cpp
@@ -38,7 +39,7 @@ add_executable(terrascope_core_tests
   unit/test_velodyne_real_captures.cpp
 )
 target_link_libraries(terrascope_core_tests PRIVATE terrascope_core GTest::gtest_main opencv_imgcodecs
-  TinyGLTF::TinyGLTF)
+  TinyGLTF::TinyGLTF SQLite::SQLite3)
 target_compile_definitions(terrascope_core_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_core_tests)
 gtest_discover_tests(terrascope_core_tests DISCOVERY_TIMEOUT 60)

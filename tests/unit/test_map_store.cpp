@@ -1,0 +1,338 @@
+// The terrain store: what is written reads back, versions, the time index, and every kind of
+// bad file gives a clear StoreError without losing what was stored.
+
+#include <sqlite3.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/map_store.hpp"
+#include "core/store_codec.hpp"
+#include "core/terrain_at_time.hpp"
+
+namespace terrascope {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::int64_t kSecond = 1'000'000'000;
+
+fs::path temp_map(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("terrascope_store_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path p = dir / name;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(p.string() + suffix);
+  return p;
+}
+
+ColoredVoxel voxel(int x, int y, int z, std::int64_t stamp, VoxelClass cls, std::uint8_t shade = 0) {
+  ColoredVoxel v;
+  v.key = {x, y, z};
+  v.x_m = static_cast<float>(x) * 0.1F + 0.03F;
+  v.y_m = static_cast<float>(y) * 0.1F + 0.07F;
+  v.z_m = static_cast<float>(z) * 0.1F + 0.01F;
+  v.intensity = 0.25F * static_cast<float>(x % 4);
+  v.stamp_ns = stamp;
+  v.r = shade, v.g = static_cast<std::uint8_t>(shade + 1), v.b = static_cast<std::uint8_t>(shade + 2);
+  v.color_quality = shade == 0 ? 0 : 200;
+  v.cls = cls;
+  return v;
+}
+
+void expect_same(const ColoredVoxel& a, const ColoredVoxel& b) {
+  EXPECT_EQ(a.key, b.key);
+  EXPECT_EQ(a.x_m, b.x_m);
+  EXPECT_EQ(a.y_m, b.y_m);
+  EXPECT_EQ(a.z_m, b.z_m);
+  EXPECT_EQ(a.intensity, b.intensity);
+  EXPECT_EQ(a.stamp_ns, b.stamp_ns);
+  EXPECT_EQ(a.r, b.r);
+  EXPECT_EQ(a.color_quality, b.color_quality);
+  EXPECT_EQ(a.cls, b.cls);
+}
+
+// A batch at t seconds with voxels in nodes (0, 0) and (1, 0) (x 130 is in node 1).
+StoreBatch batch(std::int64_t index, double t_s, int z0) {
+  StoreBatch b;
+  b.index = index;
+  b.stamp_ns = static_cast<std::int64_t>(t_s * 1e9);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(10.0 * t_s, 2.0, 1.5);
+  b.T_world_lidar = T;
+  b.voxels = {voxel(5, 6, z0, b.stamp_ns, VoxelClass::kGround, 40), voxel(130, 7, z0 + 1, b.stamp_ns + 1000, VoxelClass::kNonground),
+              voxel(6, 6, z0, b.stamp_ns + 2000, VoxelClass::kGround, 90)};
+  return b;
+}
+
+std::vector<std::uint32_t> texture_with(std::uint32_t value, int texels) {
+  std::vector<std::uint32_t> t(kTextureTexels, 0U);
+  for (int i = 0; i < texels; ++i) t[static_cast<std::size_t>(i) * 7] = value + static_cast<std::uint32_t>(i % 13);
+  return t;
+}
+
+TEST(StoreCodec, VoxelsAndTexturesRoundTripAndDamageIsAParseError) {
+  std::vector<ColoredVoxel> voxels;
+  for (int i = 0; i < 500; ++i) voxels.push_back(voxel(i, -i, i % 7 - 3, 1000 + i, i % 3 ? VoxelClass::kGround : VoxelClass::kNonground, static_cast<std::uint8_t>(i)));
+  const Blob blob = encode_voxels(voxels);
+  EXPECT_LT(blob.size(), voxels.size() * kVoxelRecordBytes);
+  const std::vector<ColoredVoxel> back = decode_voxels(blob, "test");
+  ASSERT_EQ(back.size(), voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) expect_same(back[i], voxels[i]);
+
+  std::mt19937 rng(3);
+  std::vector<std::uint32_t> texels(kTextureTexels, 0U);
+  for (std::size_t i = 0; i < texels.size() / 2; ++i) texels[i] = pack_texel(static_cast<std::uint8_t>(1 + rng() % 255), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(i), 77);
+  for (TextureCodec codec : {TextureCodec::kZstd, TextureCodec::kPng}) {
+    const Blob t = encode_texture(texels, codec);
+    EXPECT_EQ(decode_texture(t, codec, "test"), texels) << to_string(codec);
+    Blob damaged(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2));
+    EXPECT_THROW(decode_texture(damaged, codec, "test"), ParseError) << to_string(codec);
+  }
+  Blob damaged(blob.begin(), blob.begin() + 10);
+  EXPECT_THROW(decode_voxels(damaged, "test"), ParseError);
+}
+
+TEST(MapStore, WhatIsWrittenReadsBackByNodeAndTime) {
+  const fs::path path = temp_map("roundtrip.terrain");
+  const StoreBatch b0 = batch(0, 1.0, 10), b1 = batch(1, 2.0, 20);
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.set_anchor({48.1, 11.5, 520.25});
+    store.begin_session("unit test");
+    store.write(b0);
+    store.write(b1);
+  }
+  const MapStore store(path, MapOpen::kView);
+  ASSERT_TRUE(store.anchor());
+  EXPECT_EQ(store.anchor()->lat_deg, 48.1);
+  EXPECT_EQ(store.anchor()->alt_m, 520.25);
+  EXPECT_EQ(store.next_batch_index(), 2);
+  EXPECT_EQ(store.node_keys(), (std::vector<NodeKey>{{0, 0}, {1, 0}}));
+  EXPECT_EQ(store.ground_node_keys(), (std::vector<NodeKey>{{0, 0}}));
+
+  const std::vector<ColoredVoxel> node0 = store.voxels({0, 0});
+  ASSERT_EQ(node0.size(), 4U);  // two ground voxels per batch, in registration order
+  expect_same(node0[0], b0.voxels[0]);
+  expect_same(node0[1], b0.voxels[2]);
+  expect_same(node0[2], b1.voxels[0]);
+  expect_same(node0[3], b1.voxels[2]);
+  // At t = 2 s exactly, batch 1's first voxel (stamped 2 s) is there, its third (2 s + 2 µs) not.
+  EXPECT_EQ(store.voxels({0, 0}, b1.stamp_ns).size(), 3U);
+  EXPECT_EQ(store.voxels({0, 0}, b1.stamp_ns - 1).size(), 2U);
+  EXPECT_TRUE(store.voxels({0, 0}, 0).empty());
+
+  const std::vector<BatchPose> trajectory = store.trajectory();
+  ASSERT_EQ(trajectory.size(), 2U);
+  EXPECT_NEAR(trajectory[1].T_world_lidar->translation().x(), 20.0, 1e-12);
+  ASSERT_TRUE(store.batch_at(b1.stamp_ns - 1));
+  EXPECT_EQ(store.batch_at(b1.stamp_ns - 1)->index, 0);
+  EXPECT_FALSE(store.batch_at(b0.stamp_ns - 1));
+
+  const MapInfo info = store.info();
+  EXPECT_EQ(info.batches, 2);
+  EXPECT_EQ(info.voxels, 6);
+  EXPECT_EQ(info.ground_voxels, 4);
+  EXPECT_EQ(info.nodes, 2);
+  EXPECT_NEAR(info.path_length_m, 10.0, 1e-9);  // (10, 2, 1.5) → (20, 2, 1.5)
+  EXPECT_TRUE(store.verify().ok());
+}
+
+TEST(MapStore, TextureVersionsAreKeptAtTheConfiguredRateAndReadByTime) {
+  const fs::path path = temp_map("versions.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.set_meta("textures", "on");
+    store.set_texture_version_period(kSecond);
+    store.begin_session("unit test");
+    StoreBatch b = batch(0, 10.0, 0);
+    b.new_nodes = {{0, 0}};  // gets a blank texture row now
+    store.write(b);
+    // Paints at 10.2 s and 10.6 s (one version: it began < 1 s before), then 11.5 s (a new one).
+    std::int64_t index = 1;
+    for (const auto& [t_s, value] : {std::pair{10.2, 100U}, std::pair{10.6, 200U}, std::pair{11.5, 300U}}) {
+      StoreBatch p;
+      p.index = index++;
+      p.stamp_ns = static_cast<std::int64_t>(t_s * 1e9);
+      p.textures.push_back({{0, 0}, p.stamp_ns, value, std::make_shared<const std::vector<std::uint32_t>>(texture_with(value, 1000))});
+      store.write(p);
+    }
+  }
+  const MapStore store(path, MapOpen::kView);
+  const MapInfo info = store.info();
+  EXPECT_EQ(info.textures, 1);
+  EXPECT_EQ(info.texture_versions, 2);  // [10.0 s: blank → 10.6 s paint], [11.5 s]
+  EXPECT_GT(info.older_texture_bytes, 0);
+  EXPECT_FALSE(store.texture({0, 0}, static_cast<std::int64_t>(9.9e9)));
+  // At 11 s the newest version stamped by then is the one updated at 10.6 s (revision 200).
+  const auto at11 = store.texture({0, 0}, 11 * kSecond);
+  ASSERT_TRUE(at11);
+  EXPECT_EQ(at11->revision, 200U);
+  EXPECT_EQ(at11->texels, texture_with(200U, 1000));
+  EXPECT_EQ(store.texture({0, 0})->revision, 300U);
+  EXPECT_TRUE(store.verify().ok());
+
+  // terrain_at() puts the same versions and the voxels of t together.
+  const std::vector<NodeKey> region = region_around(0.5, 0.6, 1);
+  ASSERT_EQ(region.size(), 9U);
+  const TerrainState at = terrain_at(store, region, 11 * kSecond);
+  ASSERT_NE(at.tdb.find({0, 0}), nullptr);
+  EXPECT_EQ(at.tdb.find({0, 0})->revision, 200U);
+  EXPECT_EQ(at.ground_voxels, 2U);
+  EXPECT_EQ(at.nonground.size(), 1U);
+  ASSERT_NE(at.mdb.find({0, 0}), nullptr);
+  EXPECT_EQ(at.mdb.height({5, 6}), 0.01F);
+}
+
+TEST(MapStore, VerifyFindsDuplicateKeysAndMissingTextures) {
+  const fs::path path = temp_map("bad_invariants.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.set_meta("textures", "on");
+    store.begin_session("unit test");
+    store.write(batch(0, 1.0, 10));
+    store.write(batch(1, 2.0, 10));  // the same keys again: what a lost flag-map bit does
+  }
+  const VerifyReport r = MapStore(path, MapOpen::kView).verify();
+  ASSERT_FALSE(r.ok());
+  bool duplicates = false, textures = false;
+  for (const std::string& p : r.problems) {
+    duplicates = duplicates || p.find("duplicate voxel keys") != std::string::npos;
+    textures = textures || p.find("have no texture") != std::string::npos;
+  }
+  EXPECT_TRUE(duplicates);
+  EXPECT_TRUE(textures);  // node (0, 0) has ground but no texture row
+}
+
+void expect_store_error(const fs::path& path, MapOpen mode, const std::string& words) {
+  try {
+    MapStore store(path, mode);
+    store.verify();
+    FAIL() << "no error for " << path;
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(MapStore, BadFilesGiveClearErrors) {
+  const fs::path text = temp_map("text.terrain");
+  std::ofstream(text) << "this is not a map\n";
+  expect_store_error(text, MapOpen::kView, "not a Terrascope map");
+  expect_store_error(text, MapOpen::kWrite, "not a Terrascope map");
+  EXPECT_EQ(fs::file_size(text), 18U);  // a write open did not touch it
+
+  const fs::path other = temp_map("other.sqlite");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(other.c_str(), &db), SQLITE_OK);
+    sqlite3_exec(db, "CREATE TABLE t(x)", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  expect_store_error(other, MapOpen::kWrite, "not a Terrascope map");
+
+  const fs::path future = temp_map("future.terrain");
+  { MapStore(future, MapOpen::kWrite).begin_session("unit test"); }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(future.c_str(), &db), SQLITE_OK);
+    sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  expect_store_error(future, MapOpen::kView, "newer than this Terrascope reads");
+  expect_store_error(future, MapOpen::kWrite, "newer than this Terrascope reads");
+
+  expect_store_error(temp_map("missing.terrain"), MapOpen::kView, "no such map file");
+}
+
+TEST(MapStore, ATruncatedFileIsReportedAndDoesNotCrash) {
+  const fs::path path = temp_map("truncated.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    for (int i = 0; i < 40; ++i) {
+      StoreBatch b = batch(i, 1.0 + i, 10 + i);
+      for (int k = 0; k < 3000; ++k) b.voxels.push_back(voxel(k % 120, k / 120, 100 + i, b.stamp_ns, VoxelClass::kNonground));
+      store.write(b);
+    }
+  }
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size / 2);
+  try {
+    const MapStore store(path, MapOpen::kView);
+    const VerifyReport r = store.verify();
+    EXPECT_FALSE(r.ok());
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(MapStore, AReadOnlyFileOpensForViewingAndRefusesWriting) {
+  const fs::path path = temp_map("readonly.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    store.write(batch(0, 1.0, 10));
+  }
+  EXPECT_FALSE(fs::exists(path.string() + "-wal"));  // closed in rollback-journal mode
+  fs::permissions(path, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  {
+    const MapStore store(path, MapOpen::kView);
+    EXPECT_EQ(store.voxels({0, 0}).size(), 2U);
+    EXPECT_TRUE(store.verify().ok());
+  }
+  if (::access(path.c_str(), W_OK) != 0) {  // root may write anyway
+    expect_store_error(path, MapOpen::kWrite, "read-only");
+  }
+  fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);
+}
+
+TEST(MapStore, AFullDiskFailsTheBatchAndKeepsEveryCommittedOne) {
+  const fs::path path = temp_map("full.terrain");
+  std::int64_t committed = -1;
+  std::string message;
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    store.write(batch(0, 1.0, 10));
+    committed = 0;
+    // The file-size limit stands in for a full disk: writes past it fail (SIGXFSZ ignored).
+    const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit old_limit{};
+    getrlimit(RLIMIT_FSIZE, &old_limit);
+    rlimit limit = old_limit;
+    limit.rlim_cur = 2U << 20;
+    setrlimit(RLIMIT_FSIZE, &limit);
+    std::mt19937 rng(5);
+    try {
+      for (int i = 1; i < 400; ++i) {
+        StoreBatch b = batch(i, 1.0 + i, 1000 + i);
+        for (int k = 0; k < 4000; ++k) {
+          b.voxels.push_back(voxel(k, static_cast<int>(rng() % 5000), 3000 + i, b.stamp_ns, VoxelClass::kNonground));
+        }
+        store.write(b);
+        committed = i;
+      }
+    } catch (const StoreError& e) {
+      message = e.what();
+    }
+    setrlimit(RLIMIT_FSIZE, &old_limit);
+    std::signal(SIGXFSZ, old_handler);
+  }
+  ASSERT_FALSE(message.empty()) << "the limit was never reached";
+  EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("full"), std::string::npos) << message;
+  const MapStore store(path, MapOpen::kView);
+  EXPECT_EQ(store.next_batch_index(), committed + 1);
+  EXPECT_TRUE(store.verify().ok());
+  EXPECT_EQ(store.info().batches, committed + 1);
+}
+
+}  // namespace
+}  // namespace terrascope
