@@ -50,6 +50,8 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
   cmd->add_option("--seed", args.seed, "Simulator world and navigation seed");
   cmd->add_option("--speed", args.speed_mps, "Simulator route speed in m/s (default 3.87, at most 8)")
       ->check(CLI::Range(0.5, 8.0));
+  cmd->add_option("--nav-noise", args.nav_noise, "Scale the simulated GPS/IMU noise (1: the default, 0: none)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--texture", args.texture,
                   "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
                   "be had (auto, the default), or not at all (off: the color mesh only)")
@@ -68,6 +70,9 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     config.render_cameras = !args.no_color;
     config.camera_rate_hz = args.camera_rate_hz;
     if (args.speed_mps > 0.0) config.vehicle.route_speed_mps = args.speed_mps;
+    config.nav.position_sigma_m *= args.nav_noise;
+    config.nav.altitude_sigma_m *= args.nav_noise;
+    config.nav.attitude_sigma_rad *= args.nav_noise;
     return std::make_unique<sim::SimSource>(config);
   }
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});

@@ -18,6 +18,7 @@ struct BuildArgs {
   double sim_seconds = 0.0;     // > 0: the simulated robot in-process instead
   double camera_rate_hz = 2.0;  // simulator cameras
   std::uint64_t seed = 1;       // simulator world and navigation
+  double nav_noise = 1.0;       // simulator GPS/IMU noise scale (0: perfect navigation)
   double speed_mps = 0.0;       // simulator route speed; 0: the default (3.87 m/s, the paper's)
   std::string out_dir;
   std::string map_path;             // write (or continue) this map file

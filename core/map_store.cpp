@@ -381,10 +381,11 @@ std::vector<NodeKey> MapStore::ground_node_keys() const {
   return keys;
 }
 
-std::vector<ColoredVoxel> MapStore::voxels(NodeKey key, std::int64_t at_ns) const {
+std::vector<ColoredVoxel> MapStore::voxels(NodeKey key, std::int64_t at_ns, std::int64_t max_batch) const {
   Statement s = impl_->prepare(
-      "SELECT batch, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND first_ns <= ? ORDER BY batch");
-  s.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, at_ns);
+      "SELECT batch, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND first_ns <= ? AND batch <= ?"
+      " ORDER BY batch");
+  s.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, at_ns).bind(4, max_batch);
   std::vector<ColoredVoxel> out;
   while (s.step()) {
     const std::vector<ColoredVoxel> block =

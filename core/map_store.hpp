@@ -134,8 +134,9 @@ class MapStore {
   std::int64_t next_batch_index() const;
   std::vector<NodeKey> node_keys() const;         // every node with voxels
   std::vector<NodeKey> ground_node_keys() const;  // every node with ground voxels
-  // The node's voxels first seen at or before `at_ns`, in registration order.
-  std::vector<ColoredVoxel> voxels(NodeKey key, std::int64_t at_ns = INT64_MAX) const;
+  // The node's voxels first seen at or before `at_ns` (and registered by batch `max_batch`),
+  // in registration order.
+  std::vector<ColoredVoxel> voxels(NodeKey key, std::int64_t at_ns = INT64_MAX, std::int64_t max_batch = INT64_MAX) const;
   std::optional<Blob> node_colors(NodeKey key) const;
   // The node's texture as it was at `at_ns`: the newest version stamped at or before it.
   std::optional<StoredTexture> texture(NodeKey key, std::int64_t at_ns = INT64_MAX) const;

@@ -174,30 +174,41 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
     paint_views(*views, in_view, stats);
     stats.visibility_ms = ms_since(t0);
   }
+  if (!config_.keep_ground_voxels) {
+    for (const auto& [node, index] : ground_slots) {
+      if (node->voxels.capacity() > 0) std::vector<ColoredVoxel>().swap(node->voxels);
+    }
+  }
   batch_voxels_ = std::move(colored);
   return stats;
 }
 
-std::vector<ColoredVoxel> TerrainBuilder::evict(NodeKey key) {
-  std::vector<ColoredVoxel> voxels = pdb_.remove(key);
-  if (std::optional<GroundNode> node = mdb_.remove(key)) {
-    voxels.insert(voxels.end(), node->voxels.begin(), node->voxels.end());
-  }
-  return voxels;
+void TerrainBuilder::evict(NodeKey key) {
+  pdb_.remove(key);
+  mdb_.remove(key);
 }
 
-void TerrainBuilder::restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what) {
+void TerrainBuilder::restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what,
+                             bool nonground) {
   GroundNode* node = nullptr;
   for (const ColoredVoxel& v : voxels) {
     if (v.cls == VoxelClass::kGround) {
       node = &mdb_.add(v);
-    } else {
+    } else if (nonground) {
       pdb_.add(v);
     }
   }
-  if (node != nullptr && colors != nullptr) {
+  if (node == nullptr) return;
+  if (colors != nullptr) {
     decode_node_colors(*colors, *node, what);
     mdb_.mark_changed(*node);
+  }
+  if (!config_.keep_ground_voxels) std::vector<ColoredVoxel>().swap(node->voxels);
+}
+
+void TerrainBuilder::load_nonground(std::span<const ColoredVoxel> voxels) {
+  for (const ColoredVoxel& v : voxels) {
+    if (v.cls != VoxelClass::kGround) pdb_.add(v);
   }
 }
 

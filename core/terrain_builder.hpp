@@ -42,6 +42,9 @@ struct TerrainConfig {
   float camera_skip_m = 0.3F;   // the last metres before the camera (its housing, the robot) are ignored
   float image_margin = 0.05F;   // vertices this fraction of the image size outside it still count as seen
   bool smooth_texture_heights = true;  // texture jobs project texels from locally smoothed heights
+  // Keep every ground voxel in its MDB node (GroundNode::voxels, for exports from memory). With
+  // a terrain store the store keeps them and memory holds only the mesh.
+  bool keep_ground_voxels = true;
   OcclusionConfig occluders;
 };
 
@@ -94,10 +97,14 @@ class TerrainBuilder {
   const std::vector<ColoredVoxel>& batch_voxels() const { return batch_voxels_; }
 
   // Paging (core/terrain_pager.hpp). evict() drops a node's ground and its PDB chunk from
-  // memory and returns their voxels, in registration order within each; restore() brings a
-  // node back from its stored voxels (the mesh is their replay) and color-mesh colors.
-  std::vector<ColoredVoxel> evict(NodeKey key);
-  void restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what);
+  // memory; restore() brings a node's mesh back from its stored voxels (the mesh is the replay
+  // of its ground voxels) and color-mesh colors, and its nonground voxels when `nonground`.
+  // drop_nonground() / load_nonground() page a PDB chunk alone (the voxels the occlusion test
+  // needs are only those near the cameras).
+  void evict(NodeKey key);
+  void restore(std::span<const ColoredVoxel> voxels, const Blob* colors, std::string_view what, bool nonground);
+  void drop_nonground(NodeKey key) { pdb_.remove(key); }
+  void load_nonground(std::span<const ColoredVoxel> voxels);
 
   // The texture jobs of the batches added since the last call, in order.
   std::vector<TextureJob> take_texture_jobs() { return std::exchange(jobs_, {}); }

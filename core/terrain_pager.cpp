@@ -1,10 +1,14 @@
 #include "core/terrain_pager.hpp"
 
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace terrascope {
 namespace {
+
+constexpr std::int32_t kZBias = 1 << 17;
 
 struct Rect {
   double x0, y0, x1, y1;  // half-open [x0, x1) × [y0, y1)
@@ -21,17 +25,45 @@ Rect window_rect(const VoxelKey& center, const FlagMapConfig& c) {
 
 Rect node_rect(NodeKey k, double node_m) { return {k.x * node_m, k.y * node_m, (k.x + 1) * node_m, (k.y + 1) * node_m}; }
 
+// The distance from a point to the nearest point of a node's square.
+double distance_to(NodeKey k, double node_m, const Eigen::Vector2d& p) {
+  const Rect r = node_rect(k, node_m);
+  const double dx = std::max({r.x0 - p.x(), 0.0, p.x() - r.x1});
+  const double dy = std::max({r.y0 - p.y(), 0.0, p.y() - r.y1});
+  return std::hypot(dx, dy);
+}
+
 std::string node_name(const MapStore& store, NodeKey k) {
   return store.path().string() + ": node (" + std::to_string(k.x) + ", " + std::to_string(k.y) + ")";
 }
 
+// Waits until the writer has committed batch `index` (or the pipeline stops).
+void wait_committed(const std::atomic<std::int64_t>& committed, std::int64_t index, const std::atomic<bool>& stop) {
+  while (committed.load() < index && !stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+}
+
 }  // namespace
 
+std::optional<std::uint32_t> pack_key(const VoxelKey& k) {
+  const std::int64_t z = std::int64_t{k.z} + kZBias;
+  if (z < 0 || z >= (std::int64_t{1} << 18)) return std::nullopt;
+  return (static_cast<std::uint32_t>(z) << 14) | (static_cast<std::uint32_t>(k.y & (kNodeCells - 1)) << 7) |
+         static_cast<std::uint32_t>(k.x & (kNodeCells - 1));
+}
+
+VoxelKey unpack_key(std::uint32_t packed, NodeKey node) {
+  const CellKey first = first_cell(node);
+  return {first.x + static_cast<std::int32_t>(packed & 127U), first.y + static_cast<std::int32_t>((packed >> 7) & 127U),
+          static_cast<std::int32_t>(packed >> 14) - kZBias};
+}
+
 TerrainPager::TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> reader,
-                           const std::atomic<std::int64_t>& committed, PagingConfig config)
+                           const std::atomic<std::int64_t>& committed, const std::atomic<bool>& stop,
+                           PagingConfig config)
     : terrain_(terrain),
       reader_(std::move(reader)),
       committed_(committed),
+      stop_(stop),
       config_(config),
       node_m_(kNodeCells * terrain.config().mesh.cell_size_m) {
   for (const NodeKey& k : reader_->node_keys()) known_[k];
@@ -39,18 +71,22 @@ TerrainPager::TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> re
 }
 
 void TerrainPager::load(NodeKey key) {
-  if (auto it = limbo_.find(key); it != limbo_.end()) {
-    const Evicted& e = it->second;
-    terrain_.restore(e.voxels, e.colors ? &*e.colors : nullptr, node_name(*reader_, key));
-    limbo_.erase(it);
-  } else {
-    const std::vector<ColoredVoxel> voxels = reader_->voxels(key);
-    const std::optional<Blob> colors = reader_->node_colors(key);
-    terrain_.restore(voxels, colors ? &*colors : nullptr, node_name(*reader_, key));
+  Known& known = known_[key];
+  wait_committed(committed_, known.evicted_batch, stop_);
+  const std::vector<ColoredVoxel> voxels = reader_->voxels(key);
+  const std::optional<Blob> colors = reader_->node_colors(key);
+  terrain_.restore(voxels, colors ? &*colors : nullptr, node_name(*reader_, key), false);
+  Resident& r = resident_[key];
+  r.keys.reserve(voxels.size());
+  for (const ColoredVoxel& v : voxels) {
+    if (const auto p = pack_key(v.key)) r.keys.push_back(*p);
   }
-  resident_.insert(key);
   ++stats_.nodes_loaded;
-  if (const GroundNode* node = terrain_.mdb().find(key)) known_[key].written_revision = node->revision;
+  if (const GroundNode* node = terrain_.mdb().find(key)) known.written_revision = node->revision;
+}
+
+bool TerrainPager::near(NodeKey key, const Eigen::Vector2d& robot_xy) const {
+  return distance_to(key, node_m_, robot_xy) <= config_.near_m;
 }
 
 void TerrainPager::on_window_moved(FlagMap& map, const std::optional<VoxelKey>& previous_center) {
@@ -61,14 +97,10 @@ void TerrainPager::on_window_moved(FlagMap& map, const std::optional<VoxelKey>& 
   // The nodes whose voxels may have left the window before: all of them after a vertical move.
   const bool all = !previous_center || previous_center->z != map.center().z;
   const Rect before = previous_center ? window_rect(*previous_center, map.config()) : Rect{0, 0, 0, 0};
-  auto restore = [&](std::span<const ColoredVoxel> voxels) {
-    for (const ColoredVoxel& v : voxels) stats_.bits_restored += map.test_and_set(v.key) ? 1U : 0U;
-  };
-  for (const NodeKey& key : resident_) {
+  for (const auto& [key, resident] : resident_) {
     const Rect r = node_rect(key, node_m_);
     if (!r.overlaps(window) || (!all && before.contains(r))) continue;
-    if (const VoxelChunk* chunk = terrain_.pdb().find(key)) restore(chunk->voxels);
-    if (const GroundNode* node = terrain_.mdb().find(key)) restore(node->voxels);
+    for (const std::uint32_t p : resident.keys) stats_.bits_restored += map.test_and_set(unpack_key(p, key)) ? 1U : 0U;
   }
 }
 
@@ -78,22 +110,55 @@ void TerrainPager::write_colors(const GroundNode& node, Known& known, std::int64
   known.written_ns = stamp_ns;
 }
 
-void TerrainPager::after_batch(const FlagMap& map, std::int64_t index, std::int64_t stamp_ns, StoreBatch& out) {
+void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Vector2d>& robot_xy, std::int64_t index,
+                               std::int64_t stamp_ns, StoreBatch& out) {
   out.voxels = terrain_.batch_voxels();
   for (const ColoredVoxel& v : out.voxels) {
     const NodeKey key = node_of(v.key);
     Known& known = known_[key];
-    resident_.insert(key);
+    auto [it, fresh] = resident_.try_emplace(key);
+    (void)fresh;  // a new node starts away from the robot: its chunk is paged below
+    if (const auto p = pack_key(v.key)) it->second.keys.push_back(*p);
     if (v.cls == VoxelClass::kGround && !known.ground) {
       known.ground = true;
       out.new_nodes.push_back(key);
     }
   }
   const Rect keep = window_rect(map.center(), map.config()).grown(config_.evict_margin_m);
+  const std::int64_t committed = committed_.load();
   std::vector<NodeKey> leaving;
-  for (const NodeKey& key : resident_) {
+  for (auto& [key, resident] : resident_) {
     const bool evict = !node_rect(key, node_m_).overlaps(keep);
     if (evict) leaving.push_back(key);
+    // The PDB chunk follows the robot: in memory near it; away from it, this batch's voxels wait
+    // in `pending` until the writer has them, and coming near, the chunk is the store's voxels
+    // up to the last committed batch plus the pending ones after it.
+    if (!resident.near) {
+      if (const VoxelChunk* chunk = terrain_.pdb().find(key)) {
+        for (const ColoredVoxel& v : chunk->voxels) resident.pending.emplace_back(index, v);
+        terrain_.drop_nonground(key);
+      }
+      std::erase_if(resident.pending, [&](const auto& p) { return p.first <= committed; });
+    }
+    if (robot_xy && !evict) {
+      const double d = distance_to(key, node_m_, *robot_xy);
+      if (!resident.near && d <= config_.near_m) {
+        std::vector<ColoredVoxel> voxels = reader_->voxels(key, INT64_MAX, committed);
+        for (const auto& [batch, v] : resident.pending) {
+          if (batch > committed) voxels.push_back(v);
+        }
+        terrain_.load_nonground(voxels);
+        resident.pending.clear();
+        resident.near = true;
+      } else if (resident.near && d > config_.near_m + config_.evict_margin_m) {
+        // Conservatively pending until this batch is committed: they may be newer than that.
+        if (const VoxelChunk* chunk = terrain_.pdb().find(key)) {
+          for (const ColoredVoxel& v : chunk->voxels) resident.pending.emplace_back(index, v);
+        }
+        terrain_.drop_nonground(key);
+        resident.near = false;
+      }
+    }
     const GroundNode* node = terrain_.mdb().find(key);
     if (node == nullptr) continue;
     Known& known = known_[key];
@@ -102,19 +167,15 @@ void TerrainPager::after_batch(const FlagMap& map, std::int64_t index, std::int6
     if (node->revision > known.written_revision && (due || evict)) write_colors(*node, known, stamp_ns, out);
   }
   for (const NodeKey& key : leaving) {
-    Evicted e{index, {}, std::nullopt};
-    if (const GroundNode* node = terrain_.mdb().find(key)) e.colors = encode_node_colors(*node);
-    e.voxels = terrain_.evict(key);
-    limbo_.insert_or_assign(key, std::move(e));
+    terrain_.evict(key);
     resident_.erase(key);
+    known_[key].evicted_batch = index;
     ++stats_.nodes_evicted;
   }
-  const std::int64_t committed = committed_.load();
-  std::erase_if(limbo_, [&](const auto& entry) { return entry.second.batch <= committed; });
 }
 
 void TerrainPager::finish(StoreBatch& out) {
-  for (const NodeKey& key : resident_) {
+  for (const auto& [key, resident] : resident_) {
     const GroundNode* node = terrain_.mdb().find(key);
     if (node == nullptr) continue;
     Known& known = known_[key];
@@ -129,23 +190,20 @@ PagingStats TerrainPager::stats() const {
 }
 
 TexturePager::TexturePager(TextureDatabase& tdb, std::unique_ptr<MapStore> reader,
-                           const std::atomic<std::int64_t>& committed, PagingConfig config)
-    : tdb_(tdb), reader_(std::move(reader)), committed_(committed), config_(config) {}
+                           const std::atomic<std::int64_t>& committed, const std::atomic<bool>& stop,
+                           PagingConfig config)
+    : tdb_(tdb), reader_(std::move(reader)), committed_(committed), stop_(stop), config_(config) {}
 
 NodeTexture& TexturePager::texture(NodeKey key) {
   if (NodeTexture* t = tdb_.find(key)) return *t;
-  if (auto it = limbo_.find(key); it != limbo_.end()) {
-    NodeTexture& t = tdb_.insert(std::move(it->second.second));
-    limbo_.erase(it);
-    return t;
-  }
+  if (const auto it = evicted_batch_.find(key); it != evicted_batch_.end()) wait_committed(committed_, it->second, stop_);
   if (std::optional<StoredTexture> stored = reader_->texture(key)) {
     NodeTexture t(key);
     t.texels = std::move(stored->texels);
     t.revision = stored->revision;
     t.updated_ns = stored->stamp_ns;
     written_[key] = {stored->revision, std::numeric_limits<std::int64_t>::min()};
-    ++loaded_;
+    loaded_ += stored->revision > 0 ? 1U : 0U;  // not the blank texture of a new node
     return tdb_.insert(std::move(t));
   }
   return tdb_.get_or_create(key);
@@ -158,22 +216,19 @@ void TexturePager::write(const NodeTexture& t, StoreBatch& out) {
 
 void TexturePager::after_batch(const Eigen::Vector2d& robot_xy, std::int64_t index, std::int64_t stamp_ns,
                                StoreBatch& out) {
-  const double node_m = config_.node_size_m;
   std::vector<NodeKey> leaving;
   for (const auto& [key, t] : tdb_.textures()) {
-    const Eigen::Vector2d center((key.x + 0.5) * node_m, (key.y + 0.5) * node_m);
-    const bool evict = (center - robot_xy).norm() > config_.texture_keep_m + node_m * 0.7072;
+    const bool evict = distance_to(key, config_.node_size_m, robot_xy) > config_.near_m + config_.evict_margin_m;
     if (evict) leaving.push_back(key);
     const Written& w = written_[key];
     const bool due = w.ns == std::numeric_limits<std::int64_t>::min() || stamp_ns - w.ns >= config_.write_period_ns;
     if (t.revision > w.revision && (due || evict)) write(t, out);
   }
   for (const NodeKey& key : leaving) {
-    limbo_.insert_or_assign(key, std::pair{index, std::move(*tdb_.remove(key))});
+    tdb_.remove(key);
+    evicted_batch_[key] = index;
     ++evicted_;
   }
-  const std::int64_t committed = committed_.load();
-  std::erase_if(limbo_, [&](const auto& entry) { return entry.second.first <= committed; });
 }
 
 void TexturePager::finish(StoreBatch& out) {

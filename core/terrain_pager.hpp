@@ -1,22 +1,26 @@
 #pragma once
-// Paging between memory and the terrain store (ARCHITECTURE.md §6). Resident are the nodes
-// (MDB node and PDB chunk together) that meet the flag-map window; a node is evicted once it
-// lies more than `evict_margin_m` outside the window (hysteresis: the window moves in 12.8 m
-// steps, so a node at the edge is not evicted and reloaded at every step) and read back as
-// soon as the window meets it again. When the window moves, the bits of the stored voxels that
-// come into it are set again, so driving over mapped ground adds no duplicate voxels; the
-// revisited nodes keep their mesh, colors and textures, which new observations refine.
+// Paging between memory and the terrain store (ARCHITECTURE.md §6).
 //
-// Textures page on the texture thread (TexturePager): resident are those within
-// `texture_keep_m` of the robot — the texturing range plus a margin.
+// Resident are the nodes that meet the flag-map window: each one's MDB node (the mesh, needed
+// by the ground segmentation and the texture jobs wherever new voxels may land) and the keys of
+// all its voxels, packed into 4 bytes each. A node is evicted once it lies more than
+// `evict_margin_m` outside the window (hysteresis: the window moves in 12.8 m steps, so a node
+// at the edge is not evicted and reloaded at every step) and read back as soon as the window
+// meets it again. When the window moves, the bits of the stored voxels that come into it are
+// set again from those keys, so driving over mapped ground adds no duplicate voxels; a
+// revisited node keeps its mesh, colors and texture, which new observations refine.
 //
-// Writes are asynchronous: an evicted node stays in a limbo, from which it is read back,
-// until the writer has committed the batch that evicted it.
+// The voxels themselves are in the store: memory keeps the nonground voxels (the PDB chunks
+// the occlusion test needs) only within `near_m` of the robot, and no ground voxel beyond its
+// batch (TerrainConfig::keep_ground_voxels). Textures page on the texture thread
+// (TexturePager): resident are those within `near_m` of the robot.
+//
+// Writes are asynchronous: reading back a node evicted by a batch the writer has not yet
+// committed waits for that commit (a few milliseconds; rare, thanks to the hysteresis).
 
 #include <atomic>
 #include <cstdint>
 #include <limits>
-#include <map>
 #include <memory>
 #include <optional>
 #include <unordered_map>
@@ -31,10 +35,19 @@
 
 namespace terrascope {
 
+// A voxel key in 4 bytes, within its node: x and y in the node (7 bits each), z (18 bits,
+// ±13 km of 0.1 m voxels). Keys outside that height do not pack (nothing on Earth's surface).
+std::optional<std::uint32_t> pack_key(const VoxelKey& k);
+VoxelKey unpack_key(std::uint32_t packed, NodeKey node);
+
+}  // namespace terrascope
+
+namespace terrascope {
+
 struct PagingConfig {
   double node_size_m = 12.8;  // 128 cells of the MDB's cell size
   double evict_margin_m = 12.8;
-  double texture_keep_m = 45.0;                   // the texturing range (30 m) + a node
+  double near_m = 45.0;  // PDB voxels and textures: the texturing range (30 m) + a margin
   std::int64_t write_period_ns = 1'000'000'000;  // a changed node's colors / texture at most this often
 };
 
@@ -53,50 +66,53 @@ class TerrainPager {
   // `reader` is a kRead connection to the map the writer writes; `committed` the writer's last
   // committed batch index.
   TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> reader, const std::atomic<std::int64_t>& committed,
-               PagingConfig config = {});
+               const std::atomic<bool>& stop, PagingConfig config = {});
 
   // Registration's window-moved hook: pages nodes in and restores their flag-map bits.
   void on_window_moved(FlagMap& map, const std::optional<VoxelKey>& previous_center);
-  // After the terrain stage added batch `index`: its voxels, the node colors due and the
-  // evictions go into `out`.
-  void after_batch(const FlagMap& map, std::int64_t index, std::int64_t stamp_ns, StoreBatch& out);
+  // After the terrain stage added batch `index`: its voxels and the node colors due go into
+  // `out`; nodes leave memory, PDB chunks follow the robot (at `robot_xy`, when known).
+  void after_batch(const FlagMap& map, const std::optional<Eigen::Vector2d>& robot_xy, std::int64_t index,
+                   std::int64_t stamp_ns, StoreBatch& out);
   // At the end: every changed node's colors.
   void finish(StoreBatch& out);
 
   PagingStats stats() const;
 
  private:
-  struct Evicted {
-    std::int64_t batch;
-    std::vector<ColoredVoxel> voxels;
-    std::optional<Blob> colors;
+  struct Resident {
+    std::vector<std::uint32_t> keys;  // pack_key() of every voxel of the node
+    bool near = false;                // its PDB chunk is in memory
+    // While not near: its nonground voxels of the batches the writer has not committed yet.
+    std::vector<std::pair<std::int64_t, ColoredVoxel>> pending;
   };
   struct Known {
-    bool ground = false;       // the node has ground voxels (stored or in memory)
+    bool ground = false;                 // the node has ground voxels (stored or in memory)
     std::uint64_t written_revision = 0;  // the MDB node revision whose colors were last written
     std::int64_t written_ns = std::numeric_limits<std::int64_t>::min();
+    std::int64_t evicted_batch = -1;     // the batch that last evicted it
   };
   void load(NodeKey key);
   void write_colors(const GroundNode& node, Known& known, std::int64_t stamp_ns, StoreBatch& out);
+  bool near(NodeKey key, const Eigen::Vector2d& robot_xy) const;
 
   TerrainBuilder& terrain_;
   std::unique_ptr<MapStore> reader_;
   const std::atomic<std::int64_t>& committed_;
+  const std::atomic<bool>& stop_;
   PagingConfig config_;
   double node_m_;
   std::unordered_map<NodeKey, Known, NodeKeyHash> known_;
-  std::unordered_set<NodeKey, NodeKeyHash> resident_;
-  std::unordered_map<NodeKey, Evicted, NodeKeyHash> limbo_;
+  std::unordered_map<NodeKey, Resident, NodeKeyHash> resident_;
   PagingStats stats_;
 };
 
 class TexturePager {
  public:
   TexturePager(TextureDatabase& tdb, std::unique_ptr<MapStore> reader, const std::atomic<std::int64_t>& committed,
-               PagingConfig config = {});
+               const std::atomic<bool>& stop, PagingConfig config = {});
 
-  // The texture of a node the painter is about to paint: resident, from the limbo or the
-  // store, or a new one.
+  // The texture of a node the painter is about to paint: resident, from the store, or a new one.
   NodeTexture& texture(NodeKey key);
   // After batch `index` was painted: the textures due and the evicted ones go into `out`.
   void after_batch(const Eigen::Vector2d& robot_xy, std::int64_t index, std::int64_t stamp_ns, StoreBatch& out);
@@ -114,9 +130,10 @@ class TexturePager {
   TextureDatabase& tdb_;
   std::unique_ptr<MapStore> reader_;
   const std::atomic<std::int64_t>& committed_;
+  const std::atomic<bool>& stop_;
   PagingConfig config_;
   std::unordered_map<NodeKey, Written, NodeKeyHash> written_;
-  std::unordered_map<NodeKey, std::pair<std::int64_t, NodeTexture>, NodeKeyHash> limbo_;
+  std::unordered_map<NodeKey, std::int64_t, NodeKeyHash> evicted_batch_;
   std::size_t loaded_ = 0, evicted_ = 0;
 };
 

@@ -37,6 +37,7 @@ struct StoreWork {
 TerrainConfig terrain_config(const PipelineConfig& config) {
   TerrainConfig terrain = config.terrain;
   terrain.texture_jobs = terrain.texture_jobs && static_cast<bool>(config.make_painter);
+  if (config.store) terrain.keep_ground_voxels = false;  // the store keeps them; memory stays flat
   return terrain;
 }
 
@@ -157,7 +158,8 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     try {
       std::optional<TerrainPager> pager;
       if (storing) {
-        pager.emplace(terrain_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, paging);
+        pager.emplace(terrain_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, stop_,
+                      paging);
         registration_.set_window_moved_hook(
             [&](FlagMap& map, const std::optional<VoxelKey>& previous) { pager->on_window_moved(map, previous); });
       }
@@ -187,7 +189,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
             stored->anchor = registration_.world()->anchor();
             anchor_stored_ = true;
           }
-          pager->after_batch(registration_.flag_map(), stored->index, batch.stamp_ns, *stored);
+          std::optional<Eigen::Vector2d> robot;
+          if (r.T_world_lidar) robot = r.T_world_lidar->translation().head<2>();
+          pager->after_batch(registration_.flag_map(), robot, stored->index, batch.stamp_ns, *stored);
           report.store.map_index = stored->index;
           report.store.paging = pager->stats();
         }
@@ -233,7 +237,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         const std::unique_ptr<TexturePainter> painter = config_.make_painter();
         painter_name = painter->name();
         std::optional<TexturePager> pager;
-        if (storing) pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, paging);
+        if (storing) {
+          pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, stop_, paging);
+        }
         while (auto work = texture_work.pop()) {
           if (!work->report) {  // the final flush
             if (pager && work->store) pager->finish(*work->store);

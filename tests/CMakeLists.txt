@@ -71,3 +71,11 @@ add_subdirectory(fuzz)
 if(TERRASCOPE_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The terrain store's crash safety: the CLI in a child process, killed with SIGKILL.
+add_executable(terrascope_store_tests unit/test_crash_safety.cpp)
+target_link_libraries(terrascope_store_tests PRIVATE terrascope_core GTest::gtest_main)
+target_compile_definitions(terrascope_store_tests PRIVATE TERRASCOPE_CLI="$<TARGET_FILE:terrascope-cli>")
+add_dependencies(terrascope_store_tests terrascope-cli)
+terrascope_set_warnings(terrascope_store_tests)
+gtest_discover_tests(terrascope_store_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

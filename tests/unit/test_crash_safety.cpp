@@ -1,0 +1,129 @@
+// Crash safety for real: `terrascope-cli build --map` runs in a child process and is killed
+// with SIGKILL at random points; the map must reopen, pass verify, and hold every batch the
+// child reported durable before it died. Each round continues the same map (so a restart after
+// a crash is exercised too, and its revisit of the same streets must add no duplicate voxels).
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/map_store.hpp"
+
+namespace terrascope {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct ChildRun {
+  std::vector<std::int64_t> durable;     // batch indices reported durable, in order
+  std::vector<double> durable_at_s;      // when each line arrived, seconds after the child started
+  bool killed = false;
+  int status = 0;
+};
+
+// Runs the CLI with `args`, kills it with SIGKILL `kill_after_s` after it started (if still
+// running), and collects its "durable N" lines.
+ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s, double give_up_s) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("pipe");
+  const auto start = Clock::now();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(fds[1], STDOUT_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, STDERR_FILENO);
+    ::close(fds[0]);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(TERRASCOPE_CLI));
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(TERRASCOPE_CLI, argv.data());
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  ChildRun run;
+  std::string pending;
+  auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  bool open = true;
+  while (open) {
+    if (!run.killed && seconds() >= kill_after_s) {
+      ::kill(pid, SIGKILL);
+      run.killed = true;
+    }
+    if (seconds() > give_up_s) {
+      ::kill(pid, SIGKILL);
+      run.killed = true;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    if (::poll(&p, 1, 20) <= 0) continue;
+    char buffer[4096];
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n <= 0) {
+      open = false;
+      break;
+    }
+    pending.append(buffer, static_cast<std::size_t>(n));
+    for (std::size_t eol; (eol = pending.find('\n')) != std::string::npos;) {
+      const std::string line = pending.substr(0, eol);
+      pending.erase(0, eol + 1);
+      if (line.rfind("durable ", 0) == 0) {
+        run.durable.push_back(std::stoll(line.substr(8)));
+        run.durable_at_s.push_back(seconds());
+      }
+    }
+  }
+  ::close(fds[0]);
+  ::waitpid(pid, &run.status, 0);
+  return run;
+}
+
+TEST(CrashSafety, SigkillAtRandomPointsLosesNoDurableBatch) {
+  const fs::path dir = fs::temp_directory_path() / ("terrascope_crash_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path map = dir / "crash.terrain";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(map.string() + suffix);
+
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> when(2.0, 7.0);
+  std::vector<std::int64_t> all_durable;
+  for (int round = 0; round < 3; ++round) {
+    const double kill_at = when(rng);
+    const ChildRun run =
+        run_and_kill({"build", "--sim", "30", "--map", map.string(), "--texture", "cpu"}, kill_at, 120.0);
+    SCOPED_TRACE("round " + std::to_string(round) + ", kill after " + std::to_string(kill_at) + " s");
+    ASSERT_TRUE(run.killed) << "the child ended before the kill (status " << run.status << ")";
+    ASSERT_TRUE(WIFSIGNALED(run.status) && WTERMSIG(run.status) == SIGKILL);
+    ASSERT_GE(run.durable.size(), 3U) << "the child reported too little before the kill to test anything";
+    for (std::size_t i = 1; i < run.durable.size(); ++i) {
+      EXPECT_EQ(run.durable[i], run.durable[i - 1] + 1);
+      EXPECT_LE(run.durable_at_s[i] - run.durable_at_s[i - 1], 1.0) << "no durability report for over a second";
+    }
+    all_durable.insert(all_durable.end(), run.durable.begin(), run.durable.end());
+
+    // The map reopens, verifies, and holds every batch reported durable (and this round's
+    // batches continue the numbering of the rounds before).
+    const MapStore store(map, MapOpen::kView);
+    const VerifyReport report = store.verify();
+    for (const std::string& p : report.problems) ADD_FAILURE() << p;
+    std::vector<std::int64_t> stored;
+    for (const BatchPose& b : store.trajectory()) stored.push_back(b.index);
+    for (const std::int64_t d : all_durable) {
+      EXPECT_TRUE(std::binary_search(stored.begin(), stored.end(), d)) << "durable batch " << d << " is missing";
+    }
+    EXPECT_GE(stored.back(), all_durable.back());
+  }
+}
+
+}  // namespace
+}  // namespace terrascope
