@@ -426,6 +426,7 @@ BatchPose read_pose(const Statement& s) {
   BatchPose p;
   p.index = s.i64(0);
   p.stamp_ns = s.i64(1);
+  p.session = s.i64(9);
   if (!s.null(2)) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.translation() = Eigen::Vector3d(s.f64(2), s.f64(3), s.f64(4));
@@ -437,7 +438,7 @@ BatchPose read_pose(const Statement& s) {
 }  // namespace
 
 std::vector<BatchPose> MapStore::trajectory() const {
-  Statement s = impl_->prepare("SELECT idx, stamp_ns, px, py, pz, qw, qx, qy, qz FROM batches ORDER BY idx");
+  Statement s = impl_->prepare("SELECT idx, stamp_ns, px, py, pz, qw, qx, qy, qz, session FROM batches ORDER BY idx");
   std::vector<BatchPose> out;
   while (s.step()) out.push_back(read_pose(s));
   return out;
@@ -445,7 +446,7 @@ std::vector<BatchPose> MapStore::trajectory() const {
 
 std::optional<BatchPose> MapStore::batch_at(std::int64_t at_ns) const {
   Statement s = impl_->prepare(
-      "SELECT idx, stamp_ns, px, py, pz, qw, qx, qy, qz FROM batches WHERE stamp_ns <= ? ORDER BY stamp_ns DESC, idx DESC "
+      "SELECT idx, stamp_ns, px, py, pz, qw, qx, qy, qz, session FROM batches WHERE stamp_ns <= ? ORDER BY stamp_ns DESC, idx DESC "
       "LIMIT 1");
   s.bind(1, at_ns);
   if (!s.step()) return std::nullopt;
@@ -480,11 +481,13 @@ MapInfo MapStore::info() const {
     }
   }
   std::optional<Eigen::Vector3d> last;
+  std::int64_t session = -1;
   for (const BatchPose& p : trajectory()) {
     if (!p.T_world_lidar) continue;
     const Eigen::Vector3d t = p.T_world_lidar->translation();
-    if (last) info.path_length_m += (t - *last).norm();
+    if (last && p.session == session) info.path_length_m += (t - *last).norm();  // sessions drive separately
     last = t;
+    session = p.session;
   }
   info.anchor = anchor();
   return info;

@@ -81,6 +81,7 @@ struct StoreBatch {
 
 struct BatchPose {
   std::int64_t index = 0;
+  std::int64_t session = 0;
   std::int64_t stamp_ns = 0;
   std::optional<Eigen::Isometry3d> T_world_lidar;
 };

@@ -66,6 +66,10 @@ add_test(NAME cli.build
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_build_out -DDATA=${TERRASCOPE_DATA_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/build.cmake)
 
+add_test(NAME cli.map
+  COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_map_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
+
 add_subdirectory(fuzz)
 
 if(TERRASCOPE_BUILD_BENCHMARKS)
@@ -73,7 +77,7 @@ if(TERRASCOPE_BUILD_BENCHMARKS)
 endif()
 
 # The terrain store's crash safety: the CLI in a child process, killed with SIGKILL.
-add_executable(terrascope_store_tests unit/test_crash_safety.cpp)
+add_executable(terrascope_store_tests unit/test_crash_safety.cpp unit/test_terrain_paging.cpp)
 target_link_libraries(terrascope_store_tests PRIVATE terrascope_core GTest::gtest_main)
 target_compile_definitions(terrascope_store_tests PRIVATE TERRASCOPE_CLI="$<TARGET_FILE:terrascope-cli>")
 add_dependencies(terrascope_store_tests terrascope-cli)
