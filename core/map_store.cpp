@@ -359,6 +359,10 @@ void MapStore::write(const StoreBatch& batch) {
       }
     }
     impl_->exec("COMMIT", "committing a batch");
+  } catch (const StoreError& e) {
+    sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw StoreError(std::string(e.what()) + "; batch " + std::to_string(batch.index) +
+                     " was not written, the map keeps every batch before it");
   } catch (...) {
     sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;

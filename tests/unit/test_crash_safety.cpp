@@ -5,11 +5,15 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/resource.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
+#include <fstream>
+#include <iterator>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -27,6 +31,7 @@ using Clock = std::chrono::steady_clock;
 
 struct ChildRun {
   std::vector<std::int64_t> durable;     // batch indices reported durable, in order
+  std::string err;                       // its standard error
   std::vector<double> durable_at_s;      // when each line arrived, seconds after the child started
   bool killed = false;
   int status = 0;
@@ -34,16 +39,23 @@ struct ChildRun {
 
 // Runs the CLI with `args`, kills it with SIGKILL `kill_after_s` after it started (if still
 // running), and collects its "durable N" lines.
-ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s, double give_up_s) {
+// `file_size_limit` > 0 runs the child under RLIMIT_FSIZE (a full disk, without privileges).
+ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s, double give_up_s,
+                      rlim_t file_size_limit = 0, const fs::path& err_file = "/dev/null") {
   int fds[2];
   if (::pipe(fds) != 0) throw std::runtime_error("pipe");
   const auto start = Clock::now();
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::dup2(fds[1], STDOUT_FILENO);
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, STDERR_FILENO);
+    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(err, STDERR_FILENO);
     ::close(fds[0]);
+    if (file_size_limit > 0) {
+      std::signal(SIGXFSZ, SIG_IGN);  // stays ignored across exec: writes fail with EFBIG
+      const rlimit limit{file_size_limit, file_size_limit};
+      ::setrlimit(RLIMIT_FSIZE, &limit);
+    }
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(TERRASCOPE_CLI));
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -85,6 +97,10 @@ ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s,
   }
   ::close(fds[0]);
   ::waitpid(pid, &run.status, 0);
+  if (err_file != "/dev/null") {
+    std::ifstream in(err_file);
+    run.err.assign(std::istreambuf_iterator<char>(in), {});
+  }
   return run;
 }
 
@@ -123,6 +139,30 @@ TEST(CrashSafety, SigkillAtRandomPointsLosesNoDurableBatch) {
     }
     EXPECT_GE(stored.back(), all_durable.back());
   }
+}
+
+// A disk that fills up during a build: the build stops with a clear error naming the map, and
+// the map keeps every batch reported durable before and verifies.
+TEST(CrashSafety, AFullDiskStopsTheBuildWithAClearErrorAndKeepsTheMap) {
+  const fs::path dir = fs::temp_directory_path() / ("terrascope_full_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path map = dir / "full.terrain";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(map.string() + suffix);
+  const ChildRun run = run_and_kill({"build", "--sim", "30", "--map", map.string(), "--texture", "cpu"}, 300.0, 300.0,
+                                    rlim_t{12} << 20, dir / "stderr.txt");
+  ASSERT_FALSE(run.killed);
+  ASSERT_TRUE(WIFEXITED(run.status));
+  EXPECT_EQ(WEXITSTATUS(run.status), 1) << run.err;
+  EXPECT_NE(run.err.find(map.string()), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("full"), std::string::npos) << run.err;
+  ASSERT_FALSE(run.durable.empty()) << "the limit left no room for a single batch: " << run.err;
+
+  const MapStore store(map, MapOpen::kView);
+  const VerifyReport report = store.verify();
+  for (const std::string& p : report.problems) ADD_FAILURE() << p;
+  std::vector<std::int64_t> stored;
+  for (const BatchPose& b : store.trajectory()) stored.push_back(b.index);
+  for (const std::int64_t d : run.durable) EXPECT_TRUE(std::binary_search(stored.begin(), stored.end(), d)) << d;
 }
 
 }  // namespace
