@@ -23,7 +23,7 @@ struct BuildArgs {
   std::string out_dir;
   std::string map_path;             // write (or continue) this map file
   double rss_period_s = 30.0;       // resident memory sampled every this many seconds of log
-  double texture_version_s = 1.0;   // texture versions kept at most this often per node
+  double texture_version_s = 5.0;   // texture versions kept at most this often per node
   std::string texture_codec = "zstd";
   std::string top_view_path;
   std::string method = "local";  // local | paper

@@ -102,6 +102,13 @@ std::string BuildSummary::to_json() const {
     nlohmann::json series = nlohmann::json::array();
     for (const auto& [t, mb] : rss_mb) series.push_back({{"t_s", t}, {"rss_mb", mb}});
     j["rss_over_time"] = series;
+    // The flat-memory figure: the growth of resident memory after the first two minutes.
+    double at2 = -1, peak = 0;
+    for (const auto& [t, mb] : rss_mb) {
+      if (t >= 120.0 && at2 < 0) at2 = mb;
+      if (t >= 120.0) peak = std::max(peak, mb);
+    }
+    if (at2 >= 0) j["rss_growth_after_2_min_mb"] = peak - at2;
   }
   j["log_duration_s"] = log_duration_s;
   j["wall_s"] = wall_s;

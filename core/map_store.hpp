@@ -154,7 +154,7 @@ class MapStore {
   struct Impl;
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;
-  std::int64_t texture_version_period_ns_ = 1'000'000'000;
+  std::int64_t texture_version_period_ns_ = 5'000'000'000;
   TextureCodec texture_codec_ = TextureCodec::kZstd;
 };
 

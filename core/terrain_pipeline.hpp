@@ -33,7 +33,7 @@ enum class SourceMode : std::uint8_t { kLog, kLive };
 struct StoreConfig {
   std::filesystem::path path;  // created, or continued when it holds a map
   PagingConfig paging;
-  std::int64_t texture_version_period_ns = 1'000'000'000;  // ≤ 1 texture version per node per period
+  std::int64_t texture_version_period_ns = 5'000'000'000;  // ≤ 1 texture version per node per period
   TextureCodec texture_codec = TextureCodec::kZstd;
   std::string source_name;        // recorded with the session
   std::size_t queue_capacity = 8;  // batches waiting for the writer

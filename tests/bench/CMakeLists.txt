@@ -40,3 +40,10 @@ terrascope_set_warnings(terrascope_bench_texture)
 add_test(NAME bench.texture_smoke COMMAND terrascope_bench_texture --benchmark_filter=/3views/ --benchmark_min_time=0.01)
 set_tests_properties(bench.texture_smoke PROPERTIES PASS_REGULAR_EXPRESSION "texture/gl/3views/manual_time"
   FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+add_executable(terrascope_bench_store bench_store.cpp bench_main.cpp)
+target_link_libraries(terrascope_bench_store PRIVATE terrascope_core benchmark::benchmark)
+terrascope_set_warnings(terrascope_bench_store)
+add_test(NAME bench.store_smoke COMMAND terrascope_bench_store --benchmark_min_time=0.01)
+set_tests_properties(bench.store_smoke PROPERTIES PASS_REGULAR_EXPRESSION "store/terrain_at_t_3x3"
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
