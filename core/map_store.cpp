@@ -128,6 +128,7 @@ struct MapStore::Impl {
   std::int64_t session = 0;
 
   ~Impl() {
+    statements.clear();
     if (db == nullptr) return;
     if (mode == MapOpen::kWrite) {
       // Checkpoint the WAL into the file and leave it in rollback-journal mode: a closed map is
@@ -151,6 +152,13 @@ struct MapStore::Impl {
     }
   }
   Statement prepare(const char* sql) const { return Statement(db, sql, where); }
+  // A statement prepared once per connection (the writer's, run for every batch).
+  Statement& cached(const char* sql) {
+    std::unique_ptr<Statement>& s = statements[sql];
+    if (!s) s = std::make_unique<Statement>(db, sql, where);
+    return *s;
+  }
+  std::unordered_map<const char*, std::unique_ptr<Statement>> statements;
 
   std::int64_t scalar(const char* sql, std::int64_t otherwise = 0) const {
     Statement s = prepare(sql);
@@ -282,7 +290,7 @@ void MapStore::write(const StoreBatch& batch) {
   try {
     if (batch.anchor) set_anchor(*batch.anchor);
     if (batch.is_batch) {
-      Statement s = impl_->prepare(
+      Statement& s = impl_->cached(
           "INSERT INTO batches(idx, session, stamp_ns, voxels, px, py, pz, qw, qx, qy, qz)"
           " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
       s.bind(1, batch.index).bind(2, impl_->session).bind(3, batch.stamp_ns);
@@ -300,7 +308,7 @@ void MapStore::write(const StoreBatch& batch) {
       // One block per node: the batch's voxels grouped by node, in registration order.
       std::map<NodeKey, std::vector<ColoredVoxel>> by_node;
       for (const ColoredVoxel& v : batch.voxels) by_node[node_of(v.key)].push_back(v);
-      Statement s = impl_->prepare(
+      Statement& s = impl_->cached(
           "INSERT INTO voxel_blocks(node_x, node_y, batch, first_ns, count, ground, data) VALUES (?, ?, ?, ?, ?, ?, ?)");
       for (const auto& [key, voxels] : by_node) {
         std::int64_t first = std::numeric_limits<std::int64_t>::max();
@@ -316,7 +324,7 @@ void MapStore::write(const StoreBatch& batch) {
       }
     }
     if (!batch.node_colors.empty()) {
-      Statement s = impl_->prepare(
+      Statement& s = impl_->cached(
           "INSERT INTO node_colors(node_x, node_y, created_ns, batch, data) VALUES (?, ?, ?, ?, ?)"
           " ON CONFLICT(node_x, node_y) DO UPDATE SET batch = excluded.batch, data = excluded.data");
       for (const StoreBatch::NodeColors& c : batch.node_colors) {
@@ -325,12 +333,12 @@ void MapStore::write(const StoreBatch& batch) {
       }
     }
     if (!batch.textures.empty() || !batch.new_nodes.empty()) {
-      Statement latest = impl_->prepare(
+      Statement& latest = impl_->cached(
           "SELECT valid_from_ns FROM textures WHERE node_x = ? AND node_y = ? ORDER BY valid_from_ns DESC LIMIT 1");
-      Statement update = impl_->prepare(
+      Statement& update = impl_->cached(
           "UPDATE textures SET stamp_ns = ?, revision = ?, codec = ?, data = ? WHERE node_x = ? AND node_y = ? AND "
           "valid_from_ns = ?");
-      Statement insert = impl_->prepare(
+      Statement& insert = impl_->cached(
           "INSERT OR REPLACE INTO textures(node_x, node_y, valid_from_ns, stamp_ns, revision, codec, data)"
           " VALUES (?, ?, ?, ?, ?, ?, ?)");
       auto put = [&](NodeKey key, std::int64_t stamp, std::uint64_t revision, const Blob& data) {
