@@ -4,6 +4,7 @@
 #include <sqlite3.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -289,6 +290,29 @@ TEST(MapStore, AReadOnlyFileOpensForViewingAndRefusesWriting) {
   }
   if (::access(path.c_str(), W_OK) != 0) {  // root may write anyway
     expect_store_error(path, MapOpen::kWrite, "read-only");
+  } else if (::geteuid() == 0) {
+    // Root writes anything: check the read-only case as an unprivileged user in a child.
+    fs::permissions(path.parent_path(), fs::perms::all);
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(10);
+      if (::access(path.c_str(), W_OK) == 0) ::_exit(11);
+      try {
+        const MapStore view(path, MapOpen::kView);
+        if (view.voxels({0, 0}).size() != 2U || !view.verify().ok()) ::_exit(12);
+      } catch (...) {
+        ::_exit(13);
+      }
+      try {
+        MapStore write(path, MapOpen::kWrite);
+        ::_exit(14);
+      } catch (const StoreError& e) {
+        ::_exit(std::string(e.what()).find("read-only") == std::string::npos ? 15 : 0);
+      }
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "child status " << WEXITSTATUS(status);
   }
   fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);
 }
