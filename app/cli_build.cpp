@@ -78,6 +78,13 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});
 }
 
+void sample_memory(BuildSummary& summary) {
+  if (const auto rss = resident_set_bytes()) {
+    summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
+    summary.heap_mb.push_back(static_cast<double>(heap_in_use_bytes()) / 1e6);
+  }
+}
+
 }  // namespace
 
 int run_build(const BuildArgs& args) {
@@ -125,11 +132,11 @@ int run_build(const BuildArgs& args) {
       std::fflush(stdout);
     }
     if (summary.log_duration_s >= next_rss_s) {
-      if (const auto rss = resident_set_bytes()) summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
+      sample_memory(summary);
       next_rss_s += args.rss_period_s;
     }
   });
-  if (const auto rss = resident_set_bytes()) summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
+  sample_memory(summary);
   summary.store_queue_high_water = totals.store_queue_high_water;
   summary.wall_s = totals.wall_s;
   summary.batches_dropped = totals.batches_dropped;

@@ -100,7 +100,11 @@ std::string BuildSummary::to_json() const {
   }
   if (!rss_mb.empty()) {
     nlohmann::json series = nlohmann::json::array();
-    for (const auto& [t, mb] : rss_mb) series.push_back({{"t_s", t}, {"rss_mb", mb}});
+    for (std::size_t i = 0; i < rss_mb.size(); ++i) {
+      nlohmann::json sample = {{"t_s", rss_mb[i].first}, {"rss_mb", rss_mb[i].second}};
+      if (i < heap_mb.size()) sample["heap_in_use_mb"] = heap_mb[i];
+      series.push_back(sample);
+    }
     j["rss_over_time"] = series;
     // The flat-memory figure: the growth of resident memory after the first two minutes.
     double at2 = -1, peak = 0;

@@ -56,8 +56,10 @@ struct BuildSummary {
   std::size_t max_store_queue_depth = 0;
   PagingStats paging;  // the last batch's
   std::size_t max_resident_nodes = 0, max_resident_textures = 0;
-  // Resident memory over the drive: (log seconds, MB), sampled by the caller.
+  // Resident memory over the drive: (log seconds, MB), sampled by the caller, and the heap in
+  // use at the same times.
   std::vector<std::pair<double, double>> rss_mb;
+  std::vector<double> heap_mb;
   double log_duration_s = 0.0;
   double wall_s = 0.0;
   StageTimes times;

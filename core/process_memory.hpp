@@ -8,5 +8,8 @@
 namespace terrascope {
 
 std::optional<std::size_t> resident_set_bytes();
+// The bytes malloc has handed out and not had back (glibc's mallinfo2: all arenas, mmapped
+// blocks included). Resident memory above it is what the allocator keeps for reuse.
+std::size_t heap_in_use_bytes();
 
 }  // namespace terrascope

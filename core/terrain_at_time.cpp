@@ -40,7 +40,8 @@ TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, 
                                std::to_string(key.y) + ")");
       }
     }
-    if (std::optional<StoredTexture> t = store.texture(key, at_ns)) {
+    std::optional<StoredTexture> t = store.texture(key, at_ns);
+    if (t && t->revision > 0) {  // revision 0: the blank texture of a node no camera had seen yet
       NodeTexture texture(key);
       texture.texels = std::move(t->texels);
       texture.revision = t->revision;

@@ -20,7 +20,7 @@ struct TerrainState {
   std::int64_t at_ns = 0;
   std::vector<ColoredVoxel> nonground;
   GroundMesh mdb;
-  TextureDatabase tdb;  // the nodes with a texture version by t
+  TextureDatabase tdb;  // the nodes a camera had seen by t, with their texture version of t
   std::optional<BatchPose> pose;  // the robot at the last batch by t
   std::size_t ground_voxels = 0;
 };

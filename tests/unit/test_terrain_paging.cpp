@@ -82,11 +82,13 @@ double slope_mb_per_min(const std::vector<std::pair<double, double>>& samples) {
   return 60.0 * (n * stm - st * sm) / (n * stt - st * st);
 }
 
-// A 3-minute drive with textures: after the first minute (the window and the textures near
-// the robot filling), resident memory grows by less than the 64 MB the 30-minute soak allows
-// for 28 minutes (scripts/soak.sh runs that one).
+// A 3-minute drive with textures at 8 m/s, twice round the route: once the first loop has
+// filled the window (85 s), resident memory grows by less than the 64 MB that the 30-minute
+// soak (scripts/soak.sh, at the default 3.87 m/s) allows for minutes 2 to 30. The first loop
+// itself grows memory as the window fills with mapped ground (~11 MB/min here at 3.87 m/s).
 TEST(TerrainPaging, ResidentMemoryStaysFlatOnAThreeMinuteDrive) {
   sim::SimConfig sim = *sim::standard_drive("default", 1, 180.0);
+  sim.vehicle.route_speed_mps = 8.0;
   sim::SimSource source(sim);
   PipelineConfig config;
   config.store = StoreConfig{.path = fresh_map("flat.terrain")};
@@ -100,12 +102,16 @@ TEST(TerrainPaging, ResidentMemoryStaysFlatOnAThreeMinuteDrive) {
     const double t = static_cast<double>(r.stamp_ns - first_ns) * 1e-9;
     if (t < next_s) return;
     next_s += 10.0;
-    if (t >= 60.0) samples.emplace_back(t, static_cast<double>(resident_set_bytes().value_or(0)) / 1e6);
+    if (t < 100.0) return;
+    samples.emplace_back(t, static_cast<double>(resident_set_bytes().value_or(0)) / 1e6);
+    std::printf("t %5.0f s  heap in use %6.1f MB  resident nodes %zu, textures %zu\n", t,
+                static_cast<double>(heap_in_use_bytes()) / 1e6, r.store.paging.resident_nodes,
+                r.store.paging.resident_textures);
   });
-  ASSERT_GE(samples.size(), 10U);
+  ASSERT_GE(samples.size(), 7U);
   for (const auto& [t, mb] : samples) std::printf("t %5.0f s  RSS %6.1f MB\n", t, mb);
   const double slope = slope_mb_per_min(samples);
-  std::printf("RSS slope after the first minute: %.2f MB/min (28 min: %.0f MB)\n", slope, 28 * slope);
+  std::printf("RSS slope after the first loop: %.2f MB/min (28 min: %.0f MB)\n", slope, 28 * slope);
   EXPECT_LT(28.0 * slope, 64.0);
 }
 
