@@ -64,9 +64,9 @@ struct PagingStats {
 class TerrainPager {
  public:
   // `reader` is a kRead connection to the map the writer writes; `committed` the writer's last
-  // committed batch index.
+  // committed batch index; `failed` set when the writer will commit nothing more.
   TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> reader, const std::atomic<std::int64_t>& committed,
-               const std::atomic<bool>& stop, PagingConfig config = {});
+               const std::atomic<bool>& failed, PagingConfig config = {});
 
   // Registration's window-moved hook: pages nodes in and restores their flag-map bits.
   void on_window_moved(FlagMap& map, const std::optional<VoxelKey>& previous_center);
@@ -110,7 +110,7 @@ class TerrainPager {
 class TexturePager {
  public:
   TexturePager(TextureDatabase& tdb, std::unique_ptr<MapStore> reader, const std::atomic<std::int64_t>& committed,
-               const std::atomic<bool>& stop, PagingConfig config = {});
+               const std::atomic<bool>& failed, PagingConfig config = {});
 
   // The texture of a node the painter is about to paint: resident, from the store, or a new one.
   NodeTexture& texture(NodeKey key);

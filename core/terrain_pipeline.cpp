@@ -122,6 +122,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   // A stage failed: keep its error, stop the source and unblock every queue.
   auto fail = [&] {
     error.capture();
+    failed_.store(true);
     stop_.store(true);
     batches.close();
     texture_work.close();
@@ -158,7 +159,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     try {
       std::optional<TerrainPager> pager;
       if (storing) {
-        pager.emplace(terrain_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, stop_,
+        pager.emplace(terrain_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, failed_,
                       paging);
         registration_.set_window_moved_hook(
             [&](FlagMap& map, const std::optional<VoxelKey>& previous) { pager->on_window_moved(map, previous); });
@@ -206,7 +207,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           break;
         }
       }
-      if (pager && finished && !stop_.load()) {
+      if (pager && finished) {  // also after stop(): what changed since the last writes is kept
         StoreBatch flush;
         flush.is_batch = false;
         flush.index = map_index;
@@ -238,7 +239,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         painter_name = painter->name();
         std::optional<TexturePager> pager;
         if (storing) {
-          pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, stop_, paging);
+          pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, failed_, paging);
         }
         while (auto work = texture_work.pop()) {
           if (!work->report) {  // the final flush

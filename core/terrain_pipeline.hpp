@@ -133,6 +133,7 @@ class TerrainPipeline {
   bool anchor_stored_ = false;
   std::atomic<std::int64_t> committed_{-1};  // the last batch index the writer committed
   std::atomic<bool> stop_{false};
+  std::atomic<bool> failed_{false};  // a stage failed: nothing waits for the writer any more
 };
 
 }  // namespace terrascope
