@@ -323,6 +323,7 @@ void MapStore::write(const StoreBatch& batch) {
         s.run();
       }
     }
+    for (const NodeKey& key : batch.compact) compact_node(key);
     if (!batch.node_colors.empty()) {
       Statement& s = impl_->cached(
           "INSERT INTO node_colors(node_x, node_y, created_ns, batch, data) VALUES (?, ?, ?, ?, ?)"
@@ -375,6 +376,41 @@ void MapStore::write(const StoreBatch& batch) {
     sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;
   }
+}
+
+void MapStore::compact_node(NodeKey key) {
+  Statement& count = impl_->cached("SELECT count(*) FROM voxel_blocks WHERE node_x = ? AND node_y = ?");
+  count.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y});
+  const std::int64_t blocks = count.step() ? count.i64(0) : 0;
+  count.reset();
+  if (blocks < 2) return;
+  Statement& read = impl_->cached(
+      "SELECT batch, first_ns, ground, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? ORDER BY batch");
+  read.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y});
+  std::vector<ColoredVoxel> voxels;
+  std::int64_t last_batch = 0, first_ns = std::numeric_limits<std::int64_t>::max(), ground = 0;
+  try {
+    while (read.step()) {
+      last_batch = read.i64(0);
+      first_ns = std::min(first_ns, read.i64(1));
+      ground += read.i64(2);
+      const std::vector<ColoredVoxel> block = decode_voxels(read.blob(3), impl_->where + ": voxels of node (" +
+                                                                             std::to_string(key.x) + ", " +
+                                                                             std::to_string(key.y) + ")");
+      voxels.insert(voxels.end(), block.begin(), block.end());
+    }
+  } catch (const ParseError&) {
+    read.reset();
+    return;  // a damaged block stays as it is, for verify to report
+  }
+  read.reset();
+  Statement& erase = impl_->cached("DELETE FROM voxel_blocks WHERE node_x = ? AND node_y = ?");
+  erase.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).run();
+  Statement& insert = impl_->cached(
+      "INSERT INTO voxel_blocks(node_x, node_y, batch, first_ns, count, ground, data) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  const Blob data = encode_voxels(voxels);
+  insert.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, last_batch).bind(4, first_ns);
+  insert.bind(5, static_cast<std::int64_t>(voxels.size())).bind(6, ground).bind(7, data).run();
 }
 
 std::int64_t MapStore::next_batch_index() const { return impl_->scalar("SELECT max(idx) FROM batches", -1) + 1; }

@@ -1,7 +1,8 @@
 #pragma once
 // The terrain store (ARCHITECTURE.md §6): one SQLite file per map holding the geodetic anchor,
 // the configuration, the trajectory (one pose per batch), every registered voxel (ground ones
-// included) in per-node, per-batch blocks, each node's color-mesh colors, and time-stamped
+// included) in per-node blocks (one per batch while the node is in memory, merged into one when
+// it leaves), each node's color-mesh colors, and time-stamped
 // versions of each node's texture. Heights are not stored: a node's mesh is its ground voxels
 // replayed, so the mesh at any time t is the replay of the voxels first seen by t.
 //
@@ -74,6 +75,9 @@ struct StoreBatch {
     std::shared_ptr<const std::vector<std::uint32_t>> texels;
   };
   std::vector<Texture> textures;
+  // Nodes that left memory: their voxel blocks (one per batch that touched them) are merged
+  // into one, so that reading a node back costs one row, not hundreds.
+  std::vector<NodeKey> compact;
   // Nodes whose first voxels this batch brings: in a textured map each gets a texture row now
   // (all unmapped unless `textures` has it), so that every node of the map has one.
   std::vector<NodeKey> new_nodes;
@@ -151,6 +155,8 @@ class MapStore {
   VerifyReport verify() const;
 
  private:
+  void compact_node(NodeKey key);
+
   struct Impl;
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;

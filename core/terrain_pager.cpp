@@ -167,6 +167,7 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
     if (node->revision > known.written_revision && (due || evict)) write_colors(*node, known, stamp_ns, out);
   }
   for (const NodeKey& key : leaving) {
+    out.compact.push_back(key);
     terrain_.evict(key);
     resident_.erase(key);
     known_[key].evicted_batch = index;

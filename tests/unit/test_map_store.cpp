@@ -136,8 +136,23 @@ TEST(MapStore, WhatIsWrittenReadsBackByNodeAndTime) {
   EXPECT_EQ(store.batch_at(b1.stamp_ns - 1)->index, 0);
   EXPECT_FALSE(store.batch_at(b0.stamp_ns - 1));
 
+  // Merging a node's blocks (as when it leaves memory) changes nothing that reads back.
+  {
+    MapStore writer(path, MapOpen::kWrite);
+    StoreBatch b2;
+    b2.index = 2;
+    b2.stamp_ns = 3 * kSecond;
+    b2.compact = {{0, 0}};
+    writer.write(b2);
+  }
+  const std::vector<ColoredVoxel> merged = store.voxels({0, 0});
+  ASSERT_EQ(merged.size(), node0.size());
+  for (std::size_t i = 0; i < merged.size(); ++i) expect_same(merged[i], node0[i]);
+  EXPECT_EQ(store.voxels({0, 0}, b1.stamp_ns).size(), 3U);
+  EXPECT_EQ(store.ground_node_keys(), (std::vector<NodeKey>{{0, 0}}));
+
   const MapInfo info = store.info();
-  EXPECT_EQ(info.batches, 2);
+  EXPECT_EQ(info.batches, 3);
   EXPECT_EQ(info.voxels, 6);
   EXPECT_EQ(info.ground_voxels, 4);
   EXPECT_EQ(info.nodes, 2);
