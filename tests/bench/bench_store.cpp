@@ -114,7 +114,7 @@ void codec(benchmark::State& state, TextureCodec c, bool decode) {
     }
   }
   state.counters["compressed_%"] = 100.0 * static_cast<double>(bytes) / static_cast<double>(ts.size() * kTextureBytes);
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kTextureBytes));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(kTextureBytes));
 }
 
 void BM_EncodeZstd(benchmark::State& s) { codec(s, TextureCodec::kZstd, false); }
