@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -145,7 +146,12 @@ int run_build(const BuildArgs& args) {
   for (const auto& [key, node] : terrain.mdb().nodes())
     summary.ground_cells += static_cast<std::size_t>(node.measured_cells);
   summary.warnings = source->diagnostics().total() + pipeline.diagnostics().total();
-  if (!args.map_path.empty()) summary.nodes = static_cast<std::size_t>(MapStore(args.map_path, MapOpen::kView).info().nodes);
+  // With a map, memory holds only the resident nodes: the totals and the exports come from the store.
+  std::optional<MapStore> store;
+  if (!args.map_path.empty()) {
+    store.emplace(args.map_path, MapOpen::kView);
+    summary.nodes = store->node_keys().size();
+  }
   const TextureDatabase& tdb = pipeline.tdb();
   summary.painter = totals.painter;
   summary.tdb_textures = tdb.size();
@@ -183,9 +189,8 @@ int run_build(const BuildArgs& args) {
     write_terrain_exports(out_dir, e);
     return 0;
   }
-  const MapStore store(args.map_path, MapOpen::kView);
-  const std::vector<NodeKey> keys = store.node_keys();
-  const TerrainState state = terrain_at(store, keys, INT64_MAX, config.terrain.mesh);
+  const std::vector<NodeKey> keys = store->node_keys();
+  const TerrainState state = terrain_at(*store, keys, INT64_MAX, config.terrain.mesh);
   e.nonground.emplace_back(state.nonground);
   e.mdb = &state.mdb;
   e.tdb = texturing ? &state.tdb : nullptr;

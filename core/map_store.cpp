@@ -159,6 +159,8 @@ struct MapStore::Impl {
     return *s;
   }
   std::unordered_map<const char*, std::unique_ptr<Statement>> statements;
+  Blob blank_texture;  // encoded once per codec
+  TextureCodec blank_codec = TextureCodec::kZstd;
 
   std::int64_t scalar(const char* sql, std::int64_t otherwise = 0) const {
     Statement s = prepare(sql);
@@ -361,9 +363,13 @@ void MapStore::write(const StoreBatch& batch) {
         written.insert(t.key);
       }
       if (!batch.new_nodes.empty() && meta("textures") == "on") {
-        const Blob blank = encode_texture(std::vector<std::uint32_t>(kTextureTexels, 0U), texture_codec_);
+        // The blank texture of a node no camera has seen yet: the same bytes every time.
+        if (impl_->blank_texture.empty() || impl_->blank_codec != texture_codec_) {
+          impl_->blank_texture = encode_texture(std::vector<std::uint32_t>(kTextureTexels, 0U), texture_codec_);
+          impl_->blank_codec = texture_codec_;
+        }
         for (const NodeKey& key : batch.new_nodes) {
-          if (!written.contains(key)) put(key, batch.stamp_ns, 0, blank);
+          if (!written.contains(key)) put(key, batch.stamp_ns, 0, impl_->blank_texture);
         }
       }
     }

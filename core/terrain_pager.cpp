@@ -116,9 +116,8 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
   for (const ColoredVoxel& v : out.voxels) {
     const NodeKey key = node_of(v.key);
     Known& known = known_[key];
-    auto [it, fresh] = resident_.try_emplace(key);
-    (void)fresh;  // a new node starts away from the robot: its chunk is paged below
-    if (const auto p = pack_key(v.key)) it->second.keys.push_back(*p);
+    Resident& resident = resident_[key];  // a new node starts away from the robot: its chunk is paged below
+    if (const auto p = pack_key(v.key)) resident.keys.push_back(*p);
     if (v.cls == VoxelClass::kGround && !known.ground) {
       known.ground = true;
       out.new_nodes.push_back(key);
