@@ -13,4 +13,10 @@ void configure_allocator_for_streaming() {
 #endif
 }
 
+void release_free_heap() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 }  // namespace terrascope

@@ -10,4 +10,12 @@ namespace terrascope {
 // the start of main().
 void configure_allocator_for_streaming();
 
+// Returns the heap's free pages to the kernel (glibc's malloc_trim): with the settings above
+// freed memory stays resident, and over a long drive the heap's free space grows as it
+// fragments. Measured on a 4-minute simulator drive with a map (terrascope-cli build --sim 240
+// --map …, trimming every 20 s): 533 → 375 MB resident at the end, same wall time (451 s), as
+// only the pages freed since the last call are faulted in again. The pipeline calls it at a
+// low rate (PipelineConfig::release_period_ns).
+void release_free_heap();
+
 }  // namespace terrascope

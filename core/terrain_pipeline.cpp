@@ -1,5 +1,7 @@
 #include "core/terrain_pipeline.hpp"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +9,7 @@
 #include <optional>
 #include <thread>
 
+#include "core/allocator_tuning.hpp"
 #include "core/bounded_queue.hpp"
 
 namespace terrascope {
@@ -56,6 +59,46 @@ class FirstError {
   std::mutex mutex_;
   std::exception_ptr error_;
 };
+
+// The viewer's copy of what the terrain stage just changed.
+std::shared_ptr<TerrainDelta> make_delta(const SensorBatch& batch, const BatchRegistration& r, TerrainBuilder& terrain) {
+  auto delta = std::make_shared<TerrainDelta>();
+  delta->batch_index = batch.index;
+  delta->stamp_ns = batch.stamp_ns;
+  delta->T_world_lidar = r.T_world_lidar;
+  for (const ColoredVoxel& v : terrain.batch_voxels()) {
+    if (v.cls == VoxelClass::kGround) {
+      ++delta->ground_voxels;
+    } else {
+      delta->nonground.push_back(v);
+    }
+  }
+  // A node's mesh closes the strip to its +x, +y and +x+y neighbours with their border
+  // vertices, so a changed node also changes the meshes of its -x, -y and -x-y neighbours.
+  std::vector<NodeKey> keys;
+  for (const NodeKey key : terrain.mdb().take_dirty()) {
+    for (const NodeKey k : {key, NodeKey{key.x - 1, key.y}, NodeKey{key.x, key.y - 1}, NodeKey{key.x - 1, key.y - 1}}) {
+      if (terrain.mdb().find(k) != nullptr && std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    }
+  }
+  for (const NodeKey key : keys) delta->meshes.push_back(terrain.mdb().build_mesh(key));
+  delta->images = batch.images;
+  delta->nav = batch.nav;
+  return delta;
+}
+
+// A painted texture joins its batch's delta; a node painted twice in one batch keeps the last.
+void add_texture(BatchReport& report, const NodeTexture& texture) {
+  auto& textures = report.delta->textures;
+  auto texels = std::make_shared<const std::vector<std::uint32_t>>(texture.texels);
+  for (TextureUpdate& t : textures) {
+    if (t.key == texture.key) {
+      t = {texture.key, texture.revision, std::move(texels)};
+      return;
+    }
+  }
+  textures.push_back({texture.key, texture.revision, std::move(texels)});
+}
 
 }  // namespace
 
@@ -180,6 +223,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         report.counters = r.counters;
         report.registration_ms = r.elapsed_ms;
         report.terrain = terrain_.add(batch, r, registration_.trajectory(), &diagnostics_);
+        if (config_.deltas) report.delta = make_delta(batch, r, terrain_);
         std::optional<StoreBatch> stored;
         if (pager) {
           stored.emplace();
@@ -257,6 +301,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
             if (painted > 0) {
               ++texture.revision;
               texture.updated_ns = job.images ? job.images->stamp_ns : 0;
+              if (work->report->delta) add_texture(*work->report, texture);
             }
             stats.texels_painted += painted;
             ++stats.jobs;
@@ -312,8 +357,16 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   }
 
   PipelineTotals totals;
+  std::optional<std::int64_t> released_at;
   while (auto report = reports.pop()) {
     ++totals.batches;
+    if (config_.release_period_ns > 0 && (!released_at || report->stamp_ns - *released_at >= config_.release_period_ns)) {
+      if (released_at) {
+        release_free_heap();
+        ++totals.heap_releases;
+      }
+      released_at = report->stamp_ns;
+    }
     totals.batches_rejected += report->rejected ? 1U : 0U;
     if (on_batch) {
       try {

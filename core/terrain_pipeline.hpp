@@ -24,6 +24,7 @@
 #include "core/registration.hpp"
 #include "core/node_texture.hpp"
 #include "core/terrain_builder.hpp"
+#include "core/terrain_delta.hpp"
 #include "core/texture_job.hpp"
 
 namespace terrascope {
@@ -50,6 +51,10 @@ struct PipelineConfig {
   std::function<std::unique_ptr<TexturePainter>()> make_painter;
   std::size_t texture_queue_capacity = 4;  // batches of texture jobs waiting for the painter
   std::optional<StoreConfig> store;        // write the map to a terrain store, paging nodes
+  bool deltas = false;  // every report carries a TerrainDelta (what a viewer uploads)
+  // Return the heap's free pages to the kernel this often (log time; 0: never), so that a long
+  // drive's resident memory stays flat (core/allocator_tuning.hpp).
+  std::int64_t release_period_ns = 10'000'000'000;
 };
 
 struct StoreBatchStats {
@@ -83,6 +88,7 @@ struct BatchReport {
   StoreBatchStats store;
   double read_ms = 0.0;          // source: reading and decoding the batch
   double registration_ms = 0.0;  // transform + flag map
+  std::shared_ptr<TerrainDelta> delta;  // with PipelineConfig::deltas
 };
 
 struct PipelineTotals {
@@ -92,6 +98,7 @@ struct PipelineTotals {
   std::size_t queue_high_water = 0;
   std::size_t texture_queue_high_water = 0;
   std::size_t store_queue_high_water = 0;
+  std::size_t heap_releases = 0;  // free heap pages returned to the kernel (release_period_ns)
   std::string painter;  // the texture stage's painter ("cpu", "gl"), empty without one
   double wall_s = 0.0;
 };

@@ -2,6 +2,7 @@
 // bad batches that are reported while processing goes on, and errors that reach the caller.
 
 #include <atomic>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <thread>
@@ -80,6 +81,19 @@ TEST(TerrainPipeline, PlaybackIsLosslessAndInOrder) {
   EXPECT_EQ(totals.batches_dropped, 0U);
   EXPECT_LE(totals.queue_high_water, 2U);
   EXPECT_GT(pipeline.terrain().mdb().nodes().size(), 0U);
+}
+
+// Batches are 0.1 s apart (0 … 2.9 s): a 1 s period returns the free heap at the batches of
+// 1.0 and 2.0 s, a 0.4 s period at 0.4, 0.8, … 2.8 s (7 times), a period of 0 never.
+TEST(TerrainPipeline, TheFreeHeapIsReturnedOncePerReleasePeriodOfLogTime) {
+  for (const auto& [period_ns, expected] : {std::pair<std::int64_t, std::size_t>{1'000'000'000, 2},
+                                            {400'000'000, 7}, {0, 0}}) {
+    ScriptedSource source(std::vector<Kind>(30, Kind::kGround));
+    PipelineConfig config;
+    config.release_period_ns = period_ns;
+    TerrainPipeline pipeline(source, config);
+    EXPECT_EQ(pipeline.run().heap_releases, expected) << period_ns;
+  }
 }
 
 TEST(TerrainPipeline, LiveInputDropsTheOldestWhenTheTerrainStageLags) {
@@ -182,6 +196,56 @@ TEST(TerrainPipeline, TheTextureStagePaintsWhatTheCamerasSawAndReportsInOrder) {
   }
   EXPECT_GT(observed, 100000U);
   EXPECT_GE(painted, observed);
+}
+
+// A viewer that applies every batch's delta ends with what the stages hold: the same voxels,
+// the latest mesh of every node and every texture as the texture stage left it.
+TEST(TerrainPipeline, DeltasReplayedInOrderRebuildTheFinalTerrain) {
+  sim::SimConfig config;
+  config.duration_s = 2.0;
+  sim::SimSource source(config);
+  PipelineConfig pipeline_config;
+  pipeline_config.deltas = true;
+  pipeline_config.make_painter = [] { return std::make_unique<CpuTexturePainter>(1); };
+  TerrainPipeline pipeline(source, pipeline_config);
+  std::size_t nonground = 0, ground = 0, new_voxels = 0;
+  std::map<std::pair<int, int>, NodeMesh> meshes;
+  std::map<std::pair<int, int>, TextureUpdate> textures;
+  std::size_t with_images = 0;
+  pipeline.run([&](const BatchReport& r) {
+    ASSERT_NE(r.delta, nullptr);
+    EXPECT_EQ(r.delta->batch_index, r.index);
+    EXPECT_EQ(r.delta->T_world_lidar.has_value(), !r.rejected);
+    nonground += r.delta->nonground.size();
+    ground += r.delta->ground_voxels;
+    new_voxels += r.counters.new_voxels;
+    for (const NodeMesh& m : r.delta->meshes) meshes.insert_or_assign({m.key.x, m.key.y}, m);
+    for (const TextureUpdate& t : r.delta->textures) textures.insert_or_assign({t.key.x, t.key.y}, t);
+    with_images += r.delta->images.empty() ? 0U : 1U;
+  });
+  EXPECT_EQ(nonground + ground, new_voxels);  // every registered voxel, once
+  EXPECT_EQ(nonground, pipeline.terrain().pdb().size());
+  EXPECT_GT(with_images, 0U);
+  const GroundMesh& mdb = pipeline.terrain().mdb();
+  ASSERT_EQ(meshes.size(), mdb.nodes().size());
+  for (const auto& [key, node] : mdb.nodes()) {
+    const NodeMesh expected = mdb.build_mesh(key);
+    const NodeMesh& got = meshes.at({key.x, key.y});
+    ASSERT_EQ(got.positions_m.size(), expected.positions_m.size()) << key.x << "," << key.y;
+    EXPECT_TRUE(got.indices == expected.indices);
+    EXPECT_TRUE(got.positions_m == expected.positions_m);  // border strips included
+    EXPECT_TRUE(got.colors == expected.colors);
+  }
+  std::size_t painted = 0;  // a texture made for a job that painted nothing is still blank
+  for (const auto& [key, texture] : pipeline.tdb().textures()) {
+    if (texture.revision == 0) continue;
+    ++painted;
+    const TextureUpdate& got = textures.at({key.x, key.y});
+    EXPECT_EQ(got.revision, texture.revision);
+    EXPECT_TRUE(*got.texels == texture.texels);
+  }
+  EXPECT_EQ(textures.size(), painted);
+  EXPECT_GT(painted, 0U);
 }
 
 TEST(TerrainPipeline, APainterThatCannotBeMadeIsAnErrorForTheCaller) {
