@@ -12,6 +12,7 @@ add_executable(terrascope_core_tests
   unit/test_pose.cpp
   unit/test_pose_sanity.cpp
   unit/test_bounded_queue.cpp
+  unit/test_playback_pacer.cpp
   unit/test_text_formats.cpp
   unit/test_kitti_bad_input.cpp
   unit/test_kitti_sample.cpp
