@@ -16,14 +16,21 @@ std::vector<NodeKey> region_around(double x_m, double y_m, int radius, double ce
   return keys;
 }
 
-TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, std::int64_t at_ns,
-                        const GroundMeshConfig& mesh) {
-  TerrainState state{.at_ns = at_ns, .nonground = {}, .mdb = GroundMesh(mesh), .tdb = {}, .pose = {}, .ground_voxels = 0};
-  const std::optional<BatchPose> last = store.batch_at(INT64_MAX);
-  const bool latest = last && at_ns >= last->stamp_ns;
-  state.pose = store.batch_at(at_ns);
+namespace {
+
+struct Cut {
+  std::int64_t voxels_ns = INT64_MAX;  // first seen by
+  std::int64_t max_batch = INT64_MAX;  // in batches up to
+  std::int64_t textures_ns = INT64_MAX;
+  bool latest = false;  // the stored color-mesh colors apply
+};
+
+TerrainState read_state(const MapStore& store, std::span<const NodeKey> region, const Cut& cut,
+                        std::optional<BatchPose> pose, const GroundMeshConfig& mesh) {
+  TerrainState state{.at_ns = cut.textures_ns, .nonground = {}, .mdb = GroundMesh(mesh), .tdb = {},
+                     .pose = std::move(pose), .ground_voxels = 0};
   for (const NodeKey& key : region) {
-    for (const ColoredVoxel& v : store.voxels(key, at_ns)) {
+    for (const ColoredVoxel& v : store.voxels(key, cut.voxels_ns, cut.max_batch)) {
       if (v.cls == VoxelClass::kGround) {
         state.mdb.add(v);
         ++state.ground_voxels;
@@ -33,14 +40,14 @@ TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, 
     }
     GroundNode* node = state.mdb.find(key);
     if (node == nullptr) continue;
-    if (latest) {
+    if (cut.latest) {
       if (const std::optional<Blob> colors = store.node_colors(key)) {
         decode_node_colors(*colors, *node,
                            store.path().string() + ": colors of node (" + std::to_string(key.x) + ", " +
                                std::to_string(key.y) + ")");
       }
     }
-    std::optional<StoredTexture> t = store.texture(key, at_ns);
+    std::optional<StoredTexture> t = store.texture(key, cut.textures_ns);
     if (t && t->revision > 0) {  // revision 0: the blank texture of a node no camera had seen yet
       NodeTexture texture(key);
       texture.texels = std::move(t->texels);
@@ -49,6 +56,25 @@ TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, 
       state.tdb.insert(std::move(texture));
     }
   }
+  return state;
+}
+
+}  // namespace
+
+TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, std::int64_t at_ns,
+                        const GroundMeshConfig& mesh) {
+  const std::optional<BatchPose> last = store.batch_at(INT64_MAX);
+  const Cut cut{.voxels_ns = at_ns, .max_batch = INT64_MAX, .textures_ns = at_ns,
+                .latest = last && at_ns >= last->stamp_ns};
+  return read_state(store, region, cut, store.batch_at(at_ns), mesh);
+}
+
+TerrainState terrain_after(const MapStore& store, std::span<const NodeKey> region, const BatchPose& batch,
+                           const GroundMeshConfig& mesh) {
+  const std::optional<BatchPose> last = store.batch_at(INT64_MAX);
+  const Cut cut{.voxels_ns = INT64_MAX, .max_batch = batch.index, .textures_ns = batch.stamp_ns,
+                .latest = last && batch.index >= last->index};
+  TerrainState state = read_state(store, region, cut, batch, mesh);
   return state;
 }
 

@@ -33,4 +33,10 @@ std::vector<NodeKey> region_around(double x_m, double y_m, int radius, double ce
 TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, std::int64_t at_ns,
                         const GroundMeshConfig& mesh = {});
 
+// The terrain right after batch `batch` was mapped: the voxels of batches up to it (whatever
+// their first-seen times within the batch), textures stamped by the batch's time. This is what
+// a viewer showed when that batch came in, and what the CLI's running totals count.
+TerrainState terrain_after(const MapStore& store, std::span<const NodeKey> region, const BatchPose& batch,
+                           const GroundMeshConfig& mesh = {});
+
 }  // namespace terrascope

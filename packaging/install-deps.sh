@@ -14,7 +14,7 @@ packages=(
   # gpu
   libepoxy-dev libegl-dev libglfw3-dev libgl1-mesa-dri
   # ui
-  qt6-base-dev libqt6opengl6-dev libvtk9-dev
+  qt6-base-dev libqt6opengl6-dev qt6-charts-dev libvtk9-dev
   # tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth xdotool x11-apps imagemagick
 )

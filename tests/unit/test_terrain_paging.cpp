@@ -13,6 +13,8 @@
 #include "core/sim/drives.hpp"
 #include "core/sim/route.hpp"
 #include "core/sim/world.hpp"
+#include "core/sim/sim_source.hpp"
+#include "core/terrain_at_time.hpp"
 #include "core/terrain_pipeline.hpp"
 #include "core/texture_painter_cpu.hpp"
 
@@ -129,6 +131,42 @@ TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
   EXPECT_GT(textures_loaded, 0U);  // …and their textures, to refine them
   EXPECT_EQ(static_cast<std::uint64_t>(MapStore(path, MapOpen::kView).info().nodes) > max_nodes, true)
       << "the map must outgrow memory for this test to mean anything";
+}
+
+}  // namespace
+}  // namespace terrascope
+
+namespace terrascope {
+namespace {
+
+// Scrubbing shows terrain_after(batch): its voxel count at every batch must equal the running
+// total the pipeline reported (what `terrascope-cli build` prints), on a drive long enough to
+// page nodes out; and the newest batch gives the whole map.
+TEST(TerrainAtTime, TheStateAfterEachBatchHasTheRunningVoxelTotalOfTheBuild) {
+  const fs::path map = fresh_map("after.terrain");
+  sim::SimConfig config = *sim::standard_drive("default", 7, 6.0);
+  config.render_cameras = false;
+  sim::SimSource source(config);
+  PipelineConfig pipeline_config;
+  pipeline_config.terrain.color = false;
+  pipeline_config.store = StoreConfig{.path = map};
+  std::vector<std::size_t> running;
+  {
+    TerrainPipeline pipeline(source, pipeline_config);
+    std::size_t total = 0;
+    pipeline.run([&](const BatchReport& r) { running.push_back(total += r.counters.new_voxels); });
+  }
+  const MapStore store(map, MapOpen::kRead);
+  const std::vector<BatchPose> trajectory = store.trajectory();
+  ASSERT_EQ(trajectory.size(), running.size());
+  const std::vector<NodeKey> keys = store.node_keys();
+  for (const std::size_t b : {std::size_t{0}, running.size() / 3, running.size() / 2, running.size() - 1}) {
+    const TerrainState state = terrain_after(store, keys, trajectory[b]);
+    EXPECT_EQ(state.nonground.size() + state.ground_voxels, running[b]) << "batch " << b;
+    ASSERT_TRUE(state.pose.has_value());
+    EXPECT_EQ(state.pose->index, trajectory[b].index);
+  }
+  EXPECT_LT(running[running.size() / 3], running.back());  // the cuts differ
 }
 
 }  // namespace
