@@ -126,7 +126,7 @@ int run_build(const BuildArgs& args) {
   double next_rss_s = 0.0;
   const PipelineTotals totals = pipeline.run([&](const BatchReport& report) {
     summary.add(report);
-    if (!args.quiet) std::printf("%s\n", format_build_line(report, summary.first_stamp_ns).c_str());
+    if (!args.quiet) std::printf("%s\n", format_build_line(report, summary.first_stamp_ns, summary.voxels_registered).c_str());
     if (report.store.durable && !args.quiet) {
       // What a supervisor (or the crash test) may rely on: this batch is in the map file.
       std::printf("durable %lld\n", static_cast<long long>(report.store.map_index));

@@ -1,64 +1,82 @@
-// terrascope: the operator application. Until the GUI lands, its embedded default runs the
-// headless registration on the simulated robot (or on a KITTI raw drive given as argument)
-// and prints the summary; --window also opens the main window with that summary.
+// terrascope: the operator application. With no arguments it plays the simulated robot's drive
+// (in process) so that a new user sees terrain build up within seconds; given a KITTI raw drive,
+// a simulator recording or a map file, it opens that. --screenshot makes a scripted run: play to
+// the end (and optionally scrub back to --seek), save the window as a PNG and quit.
 
 #include <cstdio>
-#include <iostream>
 
 #include <CLI/CLI.hpp>
 #include <QApplication>
+#include <QScreen>
 #include <QString>
+#include <QTimer>
 
-#include <memory>
 #include <string>
 
 #include "core/allocator_tuning.hpp"
-#include "core/error.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/registration_run.hpp"
-#include "core/sim/sim_source.hpp"
 #include "ui/main_window.hpp"
+#include "ui/vtk_view_widget.hpp"
+
+namespace {
+
+void print_shown(const terrascope::ui::MainWindow& w) {
+  std::printf("shown: batch %lld  voxels %zu\n", static_cast<long long>(w.shown_batch().value_or(-1)), w.shown_voxels());
+  std::fflush(stdout);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
   CLI::App app{"Terrascope: live photo-textured terrain for robot operators"};
-  double seconds = 20.0;
-  bool window = false;
-  std::string drive_dir;
-  app.add_option("drive", drive_dir, "A KITTI raw drive directory instead of the simulated robot");
-  app.add_option("--seconds", seconds, "Length of the simulated drive")->check(CLI::PositiveNumber);
-  app.add_flag("--window", window, "Open the main window with the run's summary");
+  std::string input, texture = "auto", screenshot;
+  double sim_seconds = 120.0, speed = 1.0, seek_s = -1.0;
+  app.add_option("input", input, "A KITTI raw drive or simulator recording folder, or a map file (.terrain)");
+  app.add_option("--sim", sim_seconds, "Length of the simulated drive (the default input)")->check(CLI::PositiveNumber);
+  app.add_option("--texture", texture, "Texture painter: auto, gl, cpu or off")
+      ->check(CLI::IsMember({"auto", "gl", "cpu", "off"}));
+  app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
+  app.add_option("--screenshot", screenshot, "Play to the end, save the window to this PNG and quit");
+  app.add_option("--seek", seek_s, "With --screenshot: scrub back to this many seconds into the log first");
   CLI11_PARSE(app, argc, argv);
 
-  terrascope::RunSummary summary;
-  try {
-    std::unique_ptr<terrascope::BatchSource> source;
-    if (drive_dir.empty()) {
-      terrascope::sim::SimConfig config;
-      config.duration_s = seconds;
-      config.render_cameras = false;  // nothing shows them until the GUI lands
-      source = std::make_unique<terrascope::sim::SimSource>(config);
-      std::printf("Terrascope: registering %.0f s of the simulated robot's drive (%zu sweeps)...\n", seconds,
-                  source->size());
-    } else {
-      source = std::make_unique<terrascope::KittiRawReader>(drive_dir, terrascope::KittiReaderOptions{.load_images = false});
-      std::printf("Terrascope: registering %s (%zu sweeps)...\n", drive_dir.c_str(), source->size());
-    }
-    summary = terrascope::run_registration(*source, {}).summary;
-    std::printf("%s", summary.to_text().c_str());
-  } catch (const terrascope::Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "internal error: " << e.what() << "\n";
-    return 3;
-  }
-  if (!window) return 0;
-
+  terrascope::ui::VtkViewWidget::set_default_surface_format();
   QApplication qapp(argc, argv);
-  terrascope::ui::MainWindow main_window;
-  main_window.show_run_summary(QString::fromStdString(summary.to_text()));
-  if (!drive_dir.empty()) main_window.set_mode_text(QStringLiteral("Mode: headless registration (KITTI raw log)"));
-  main_window.show();
+  QApplication::setOrganizationName(QStringLiteral("Terrascope"));
+  QApplication::setApplicationName(QStringLiteral("terrascope"));
+  terrascope::ui::MainWindow window;
+  window.quiet_errors = !screenshot.empty();
+  window.show();
+
+  const terrascope::ui::OpenOptions options{.texture = texture, .speed = speed, .autoplay = true};
+  if (!screenshot.empty()) {
+    auto save = [&window, screenshot] {
+      QTimer::singleShot(300, &window, [&window, screenshot] {  // let the last frame draw
+        const bool ok = window.grab().save(QString::fromStdString(screenshot));
+        print_shown(window);
+        if (!ok) std::fprintf(stderr, "terrascope: cannot write %s\n", screenshot.c_str());
+        QApplication::exit(ok ? 0 : 1);
+      });
+    };
+    QObject::connect(&window, &terrascope::ui::MainWindow::playback_finished, &window, [&window, seek_s, save] {
+      print_shown(window);
+      if (seek_s >= 0.0) {
+        window.seek_seconds(seek_s);
+      } else {
+        save();
+      }
+    });
+    QObject::connect(&window, &terrascope::ui::MainWindow::error_reported, &window, [] { QApplication::exit(1); });
+    QObject::connect(&window, &terrascope::ui::MainWindow::past_shown, &window, [save, seek_s] {
+      if (seek_s >= 0.0) save();
+    });
+  }
+  bool ok = true;
+  if (input.empty()) {
+    window.open_simulator(sim_seconds, options);
+  } else {
+    ok = window.open_log(QString::fromStdString(input), options);
+  }
+  if (!ok && !screenshot.empty()) return 1;
   return QApplication::exec();
 }

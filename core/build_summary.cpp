@@ -183,7 +183,7 @@ std::string BuildSummary::to_text() const {
   return text;
 }
 
-std::string format_build_line(const BatchReport& r, std::int64_t first_stamp_ns) {
+std::string format_build_line(const BatchReport& r, std::int64_t first_stamp_ns, std::uint64_t voxels_total) {
   char buf[400];
   if (r.rejected) {
     std::snprintf(buf, sizeof buf, "batch %5zu  t %7.2f s  REJECTED (pose sanity): %zu points not registered", r.index,
@@ -192,11 +192,11 @@ std::string format_build_line(const BatchReport& r, std::int64_t first_stamp_ns)
   }
   std::snprintf(
       buf, sizeof buf,
-      "batch %5zu  t %7.2f s  points %7zu  new %6llu  ground %6zu  nonground %6zu  colored %6zu  painted %6zu  "
+      "batch %5zu  t %7.2f s  points %7zu  new %6llu  total %8llu  ground %6zu  nonground %6zu  colored %6zu  painted %6zu  "
       "read %6.2f  reg %5.2f  seg %5.3f  color %5.3f  pdb %5.3f  mdb %5.3f  cmesh %5.2f  occl %5.2f  vis %5.2f  "
       "tex %zu/%6.2f ms",
       r.index, static_cast<double>(r.stamp_ns - first_stamp_ns) * 1e-9, r.points_sensed,
-      static_cast<unsigned long long>(r.counters.new_voxels), r.terrain.ground, r.terrain.nonground, r.terrain.colored,
+      static_cast<unsigned long long>(r.counters.new_voxels), static_cast<unsigned long long>(voxels_total), r.terrain.ground, r.terrain.nonground, r.terrain.colored,
       r.terrain.vertices_painted, r.read_ms, r.registration_ms, r.terrain.segmentation_ms, r.terrain.color_ms,
       r.terrain.pdb_ms, r.terrain.mdb_ms, r.terrain.color_mesh_ms, r.terrain.occlusion_ms, r.terrain.visibility_ms,
       r.texture.jobs, r.texture.paint_ms);

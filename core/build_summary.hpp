@@ -71,6 +71,7 @@ struct BuildSummary {
   std::string to_text() const;
 };
 
-std::string format_build_line(const BatchReport& report, std::int64_t first_stamp_ns);
+// `voxels_total`: voxels registered up to and including this batch (the running total).
+std::string format_build_line(const BatchReport& report, std::int64_t first_stamp_ns, std::uint64_t voxels_total);
 
 }  // namespace terrascope

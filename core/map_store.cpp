@@ -35,6 +35,9 @@ const std::array<const char*, kMapSchemaVersion> kMigrations = {
     " stamp_ns INTEGER NOT NULL, revision INTEGER NOT NULL, codec INTEGER NOT NULL, data BLOB NOT NULL,"
     " PRIMARY KEY(node_x, node_y, valid_from_ns));"
     "CREATE INDEX textures_by_time ON textures(node_x, node_y, stamp_ns);",
+    // 1 → 2: the newest first-seen time of each batch's voxels. Merging a node's blocks loses
+    // their batch numbers; this time still cuts the merged block exactly at a batch.
+    "ALTER TABLE batches ADD COLUMN last_voxel_ns INTEGER;"
 };
 
 class Statement {
@@ -83,6 +86,7 @@ class Statement {
     sqlite3_clear_bindings(stmt_);
   }
   std::int64_t i64(int c) const { return sqlite3_column_int64(stmt_, c); }
+  int type(int c) const { return sqlite3_column_type(stmt_, c); }
   double f64(int c) const { return sqlite3_column_double(stmt_, c); }
   bool null(int c) const { return sqlite3_column_type(stmt_, c) == SQLITE_NULL; }
   std::string text(int c) const {
@@ -293,10 +297,17 @@ void MapStore::write(const StoreBatch& batch) {
     if (batch.anchor) set_anchor(*batch.anchor);
     if (batch.is_batch) {
       Statement& s = impl_->cached(
-          "INSERT INTO batches(idx, session, stamp_ns, voxels, px, py, pz, qw, qx, qy, qz)"
-          " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+          "INSERT INTO batches(idx, session, stamp_ns, voxels, px, py, pz, qw, qx, qy, qz, last_voxel_ns)"
+          " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
       s.bind(1, batch.index).bind(2, impl_->session).bind(3, batch.stamp_ns);
       s.bind(4, static_cast<std::int64_t>(batch.voxels.size()));
+      if (batch.voxels.empty()) {
+        s.bind_null(12);
+      } else {
+        std::int64_t last = batch.voxels.front().stamp_ns;
+        for (const ColoredVoxel& v : batch.voxels) last = std::max(last, v.stamp_ns);
+        s.bind(12, last);
+      }
       if (batch.T_world_lidar) {
         const Eigen::Vector3d t = batch.T_world_lidar->translation();
         const Eigen::Quaterniond q(batch.T_world_lidar->linear());
@@ -417,6 +428,12 @@ void MapStore::compact_node(NodeKey key) {
   const Blob data = encode_voxels(voxels);
   insert.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, last_batch).bind(4, first_ns);
   insert.bind(5, static_cast<std::int64_t>(voxels.size())).bind(6, ground).bind(7, data).run();
+}
+
+std::int64_t MapStore::last_voxel_ns_through(std::int64_t batch) const {
+  Statement s = impl_->prepare("SELECT max(coalesce(last_voxel_ns, stamp_ns)) FROM batches WHERE idx <= ?");
+  s.bind(1, batch);
+  return s.step() && s.type(0) != SQLITE_NULL ? s.i64(0) : std::numeric_limits<std::int64_t>::min();
 }
 
 std::int64_t MapStore::next_batch_index() const { return impl_->scalar("SELECT max(idx) FROM batches", -1) + 1; }

@@ -45,7 +45,7 @@ enum class MapOpen : std::uint8_t {
   kView,   // an existing map, read-only (works on read-only files)
 };
 
-inline constexpr int kMapSchemaVersion = 1;
+inline constexpr int kMapSchemaVersion = 2;
 
 struct StoredTexture {
   NodeKey key;
@@ -137,6 +137,9 @@ class MapStore {
   void write(const StoreBatch& batch);
 
   std::int64_t next_batch_index() const;
+  // The newest first-seen time of the voxels of batches up to `batch` (the batch's time where a
+  // map from schema 1 has none): the voxels first seen by then are exactly those batches'.
+  std::int64_t last_voxel_ns_through(std::int64_t batch) const;
   std::vector<NodeKey> node_keys() const;         // every node with voxels
   std::vector<NodeKey> ground_node_keys() const;  // every node with ground voxels
   // The node's voxels first seen at or before `at_ns` (and registered by batch `max_batch`),

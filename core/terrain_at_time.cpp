@@ -72,7 +72,9 @@ TerrainState terrain_at(const MapStore& store, std::span<const NodeKey> region, 
 TerrainState terrain_after(const MapStore& store, std::span<const NodeKey> region, const BatchPose& batch,
                            const GroundMeshConfig& mesh) {
   const std::optional<BatchPose> last = store.batch_at(INT64_MAX);
-  const Cut cut{.voxels_ns = INT64_MAX, .max_batch = batch.index, .textures_ns = batch.stamp_ns,
+  // By time, not batch number: a node's merged block carries its last batch's number only.
+  const Cut cut{.voxels_ns = store.last_voxel_ns_through(batch.index), .max_batch = INT64_MAX,
+                .textures_ns = batch.stamp_ns,
                 .latest = last && batch.index >= last->index};
   TerrainState state = read_state(store, region, cut, batch, mesh);
   return state;

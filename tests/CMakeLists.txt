@@ -51,10 +51,25 @@ terrascope_set_warnings(terrascope_gpu_tests)
 gtest_discover_tests(terrascope_gpu_tests DISCOVERY_TIMEOUT 60)
 
 if(TERRASCOPE_BUILD_UI)
-  add_executable(terrascope_ui_tests unit/test_main_window.cpp)
-  target_link_libraries(terrascope_ui_tests PRIVATE terrascope_ui GTest::gtest)
-  terrascope_set_warnings(terrascope_ui_tests)
-  gtest_discover_tests(terrascope_ui_tests DISCOVERY_TIMEOUT 60)
+  # The application under Xvfb (a real X server with Mesa GL: Qt's offscreen platform cannot
+  # run a QOpenGLWidget). Each test gets its own server.
+  find_program(XVFB_RUN xvfb-run REQUIRED)
+  add_executable(terrascope_gui_tests gui/test_gui_playback.cpp)
+  target_link_libraries(terrascope_gui_tests PRIVATE terrascope_ui GTest::gtest)
+  set(gui_out ${CMAKE_CURRENT_BINARY_DIR}/gui_out)
+  file(MAKE_DIRECTORY ${gui_out}/xdg)
+  target_compile_definitions(terrascope_gui_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}"
+    TERRASCOPE_GUI_OUT="${gui_out}" TERRASCOPE_CLI="$<TARGET_FILE:terrascope-cli>"
+    TERRASCOPE_SIM="$<TARGET_FILE:terrascope-sim>")
+  add_dependencies(terrascope_gui_tests terrascope-cli terrascope-sim)
+  terrascope_set_warnings(terrascope_gui_tests)
+  foreach(test SimulatorRecordingPlaysToTheEndAndScrubsBack KittiSamplePlaysToTheEndAndScrubsBack
+               AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays)
+    add_test(NAME gui.${test}
+      COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
+    set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"
+      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" TIMEOUT 900)
+  endforeach()
 endif()
 
 # The command-line tool end to end.

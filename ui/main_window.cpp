@@ -1,52 +1,648 @@
 #include "ui/main_window.hpp"
 
+#include <unistd.h>
+
+#include <cstdio>
+
 #include <QAction>
+#include <QActionGroup>
 #include <QApplication>
-#include <QFont>
-#include <QFontDatabase>
-#include <QHBoxLayout>
-#include <QKeySequence>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDir>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QKeyEvent>
 #include <QLabel>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QProgressBar>
+#include <QSettings>
+#include <QSlider>
+#include <QStandardPaths>
 #include <QStatusBar>
+#include <QTimer>
+#include <QToolBar>
+
+#include <vtkCellPicker.h>
+#include <vtkRenderer.h>
+
+#include "core/kitti_raw_reader.hpp"
+#include "core/process_memory.hpp"
+#include "core/sim/drives.hpp"
+#include "core/sim/sim_source.hpp"
+#include "ui/camera_panel.hpp"
+#include "ui/stats_panel.hpp"
+#include "ui/telemetry_panel.hpp"
+#include "ui/vtk_view_widget.hpp"
 
 namespace terrascope::ui {
+namespace {
+
+constexpr int kMaxRecent = 8;
+const std::array<double, 6> kSpeeds = {0.25, 0.5, 1.0, 2.0, 4.0, 8.0};
+
+double seconds_between(std::int64_t a_ns, std::int64_t b_ns) { return static_cast<double>(b_ns - a_ns) * 1e-9; }
+
+std::size_t image_bytes(const std::vector<CameraImage>& images) {
+  std::size_t bytes = 0;
+  for (const CameraImage& i : images) bytes += i.bgr.total() * i.bgr.elemSize();
+  return bytes;
+}
+
+}  // namespace
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(QStringLiteral("Terrascope"));
-  resize(1024, 640);
+  setObjectName(QStringLiteral("MainWindow"));
+  resize(1280, 800);
+  view_ = new VtkViewWidget(this);
+  setCentralWidget(view_);
+  scene_ = std::make_unique<TerrainScene>(view_->renderer());
+  connect(view_, &VtkViewWidget::rendered, this, [this](double ms) {
+    render_ms_sum_ += ms;
+    ++render_frames_;
+  });
+  connect(view_, &VtkViewWidget::clicked, this, &MainWindow::measure_click);
 
+  build_docks();
+  build_transport();
+  build_menus();
+
+  mode_label_ = new QLabel(tr("No log open"), this);
+  fps_label_ = new QLabel(this);
+  rtf_label_ = new QLabel(this);
+  dropped_label_ = new QLabel(this);
+  memory_label_ = new QLabel(this);
+  measure_label_ = new QLabel(this);
+  statusBar()->addWidget(mode_label_);
+  statusBar()->addWidget(measure_label_);
+  for (QLabel* l : {fps_label_, rtf_label_, dropped_label_, memory_label_}) statusBar()->addPermanentWidget(l);
+
+  QSettings settings;
+  restoreGeometry(settings.value(QStringLiteral("window/geometry")).toByteArray());
+  restoreState(settings.value(QStringLiteral("window/state")).toByteArray());
+  scene_->set_coloring(static_cast<GroundColoring>(settings.value(QStringLiteral("view/coloring"), 0).toInt()));
+  scene_->set_camera_mode(static_cast<CameraMode>(settings.value(QStringLiteral("view/camera"), 1).toInt()));
+
+  status_timer_ = new QTimer(this);
+  connect(status_timer_, &QTimer::timeout, this, &MainWindow::update_status);
+  status_timer_->start(500);
+  wall_.start();
+  update_transport();
+}
+
+MainWindow::~MainWindow() {
+  session_.reset();  // joins its threads before the map file goes
+  if (!temp_map_.empty()) {
+    std::error_code ec;
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(temp_map_.string() + suffix, ec);
+  }
+}
+
+void MainWindow::build_docks() {
+  auto dock = [this](const QString& title, const QString& name, QWidget* content, Qt::DockWidgetArea area) {
+    auto* d = new QDockWidget(title, this);
+    d->setObjectName(name);
+    d->setWidget(content);
+    addDockWidget(area, d);
+    return d;
+  };
+  telemetry_ = new TelemetryPanel(this);
+  cameras_ = new CameraPanel(this);
+  stats_ = new StatsPanel(this);
+  dock(tr("Telemetry"), QStringLiteral("telemetry"), telemetry_, Qt::RightDockWidgetArea);
+  QDockWidget* camera_dock = dock(tr("Cameras"), QStringLiteral("cameras"), cameras_, Qt::BottomDockWidgetArea);
+  QDockWidget* stats_dock = dock(tr("Statistics"), QStringLiteral("statistics"), stats_, Qt::BottomDockWidgetArea);
+  splitDockWidget(camera_dock, stats_dock, Qt::Horizontal);
+  resizeDocks({camera_dock, stats_dock}, {640, 640}, Qt::Horizontal);
+  resizeDocks({camera_dock}, {230}, Qt::Vertical);
+}
+
+void MainWindow::build_transport() {
+  QToolBar* bar = addToolBar(tr("Transport"));
+  bar->setObjectName(QStringLiteral("transport"));
+  play_ = bar->addAction(tr("Play"));
+  play_->setShortcut(Qt::Key_Space);
+  play_->setToolTip(tr("Play / pause (Space)"));
+  connect(play_, &QAction::triggered, this, [this] {
+    if (session_) set_playing(!session_->playing());
+  });
+  step_ = bar->addAction(tr("Step"));
+  step_->setShortcut(Qt::Key_Period);
+  step_->setToolTip(tr("One batch forward (.)"));
+  connect(step_, &QAction::triggered, this, [this] {
+    if (session_ && !session_->info().view_only) {
+      if (session_->viewing_past()) {
+        rebasing_ = true;
+        held_.clear();
+      }
+      session_->step();
+    }
+    update_transport();
+  });
+  speed_ = new QComboBox(bar);
+  for (const double s : kSpeeds) speed_->addItem(QStringLiteral("%1×").arg(s), s);
+  speed_->setCurrentIndex(2);
+  speed_->setToolTip(tr("Playback speed (+ / −)"));
+  connect(speed_, &QComboBox::currentIndexChanged, this, [this](int i) {
+    if (session_) session_->set_speed(speed_->itemData(i).toDouble());
+  });
+  bar->addWidget(speed_);
+  timeline_ = new QSlider(Qt::Horizontal, bar);
+  timeline_->setMinimumWidth(420);
+  timeline_->setToolTip(tr("Drag to see the terrain, cameras and telemetry of any time"));
+  connect(timeline_, &QSlider::sliderPressed, this, [this] { slider_dragging_ = true; });
+  connect(timeline_, &QSlider::sliderMoved, this, [this](int ms) { seek_seconds(ms * 1e-3); });
+  connect(timeline_, &QSlider::sliderReleased, this, [this] {
+    slider_dragging_ = false;
+    seek_seconds(timeline_->value() * 1e-3);
+  });
+  bar->addWidget(timeline_);
+  time_label_ = new QLabel(bar);
+  time_label_->setMinimumWidth(170);
+  bar->addWidget(time_label_);
+  live_ = bar->addAction(tr("Live"));
+  live_->setShortcut(Qt::Key_End);
+  live_->setToolTip(tr("Back to the newest processed batch (End)"));
+  connect(live_, &QAction::triggered, this, [this] {
+    if (session_ && session_->viewing_past() && !session_->info().view_only) {
+      rebasing_ = true;
+      held_.clear();
+      session_->go_live();
+    } else if (session_ && session_->info().view_only) {
+      seek_seconds(seconds_between(session_->info().begin_ns, session_->info().end_ns));
+    }
+  });
+  progress_ = new QProgressBar(bar);
+  progress_->setMaximumWidth(120);
+  progress_->setRange(0, 100);
+  progress_->setFormat(tr("ahead %p%"));
+  progress_->setVisible(false);
+  bar->addWidget(progress_);
+}
+
+void MainWindow::build_menus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
+  QAction* open_log = file->addAction(tr("Open &log…"));
+  open_log->setShortcut(QKeySequence::Open);
+  connect(open_log, &QAction::triggered, this, &MainWindow::open_dialog_log);
+  QAction* open_map = file->addAction(tr("Open &map…"));
+  open_map->setShortcut(Qt::CTRL | Qt::Key_M);
+  connect(open_map, &QAction::triggered, this, &MainWindow::open_dialog_map);
+  QAction* sim = file->addAction(tr("&Simulated drive"));
+  sim->setShortcut(Qt::CTRL | Qt::Key_N);
+  connect(sim, &QAction::triggered, this, [this] { open_simulator(120.0); });
+  QAction* connect_robot = file->addAction(tr("&Connect to robot…"));
+  connect_robot->setEnabled(false);
+  connect_robot->setToolTip(tr("The robot link is not built yet"));
+  QAction* exp = file->addAction(tr("&Export…"));
+  exp->setShortcut(Qt::CTRL | Qt::Key_E);
+  connect(exp, &QAction::triggered, this, &MainWindow::export_map);
+  recent_menu_ = file->addMenu(tr("&Recent"));
+  rebuild_recent_menu();
+  file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"));
   quit->setShortcut(QKeySequence::Quit);
-  connect(quit, &QAction::triggered, qApp, &QApplication::quit);
+  connect(quit, &QAction::triggered, this, &QWidget::close);
+
+  QMenu* view = menuBar()->addMenu(tr("&View"));
+  auto* coloring = new QActionGroup(this);
+  const std::array<std::pair<const char*, GroundColoring>, 4> colorings = {{{"&Texture (TDB)", GroundColoring::kTexture},
+                                                                            {"&Color mesh", GroundColoring::kColorMesh},
+                                                                            {"&Height", GroundColoring::kHeight},
+                                                                            {"C&lass", GroundColoring::kClass}}};
+  int key = Qt::Key_1;
+  for (const auto& [name, mode] : colorings) {
+    QAction* a = view->addAction(tr(name));
+    a->setCheckable(true);
+    a->setShortcut(key++);
+    a->setChecked(mode == scene_->coloring());
+    coloring->addAction(a);
+    connect(a, &QAction::triggered, this, [this, m = mode] {
+      scene_->set_coloring(m);
+      QSettings().setValue(QStringLiteral("view/coloring"), static_cast<int>(m));
+      view_->update();
+    });
+  }
+  view->addSeparator();
+  auto* cameras = new QActionGroup(this);
+  const std::array<std::tuple<const char*, CameraMode, Qt::Key>, 3> modes = {{{"&Top view", CameraMode::kTop, Qt::Key_T},
+                                                                              {"C&hase view", CameraMode::kChase, Qt::Key_C},
+                                                                              {"Free &orbit", CameraMode::kOrbit, Qt::Key_O}}};
+  for (const auto& [name, mode, k] : modes) {
+    QAction* a = view->addAction(tr(name));
+    a->setCheckable(true);
+    a->setShortcut(k);
+    a->setChecked(mode == scene_->camera_mode());
+    cameras->addAction(a);
+    connect(a, &QAction::triggered, this, [this, m = mode] {
+      scene_->set_camera_mode(m);
+      QSettings().setValue(QStringLiteral("view/camera"), static_cast<int>(m));
+      view_->update();
+    });
+  }
+  QAction* reset = view->addAction(tr("&Reset camera"));
+  reset->setShortcut(Qt::Key_R);
+  connect(reset, &QAction::triggered, this, [this] {
+    scene_->reset_camera();
+    view_->update();
+  });
+  view->addSeparator();
+  for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
+
+  QMenu* tools = menuBar()->addMenu(tr("&Tools"));
+  measure_ = tools->addAction(tr("&Measure distance"));
+  measure_->setCheckable(true);
+  measure_->setShortcut(Qt::Key_M);
+  connect(measure_, &QAction::toggled, this, &MainWindow::toggle_measure);
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
+  connect(help->addAction(tr("&Keyboard shortcuts")), &QAction::triggered, this, [this] {
+    QMessageBox::information(this, tr("Keyboard shortcuts"),
+                             tr("Space  play / pause\n.  step one batch\nEnd  back to live\n+ / −  speed\n"
+                                "1–4  texture, color mesh, height, class\nT / C / O  top, chase, free orbit\n"
+                                "R  reset camera\nM  measure distance\nCtrl+O  open log\nCtrl+M  open map\n"
+                                "Ctrl+E  export\nCtrl+Q  quit"));
+  });
   connect(help->addAction(tr("&About Terrascope")), &QAction::triggered, this, [this] {
     QMessageBox::about(this, tr("About Terrascope"),
                        tr("Terrascope — a live, photo-textured 3D terrain model for robot operators."));
   });
-
-  // The summary is a fixed-width table: the label keeps its lines left-aligned and the layout
-  // centres the label in the window.
-  auto* central = new QWidget(this);
-  auto* layout = new QHBoxLayout(central);
-  summary_ = new QLabel(central);
-  summary_->setAlignment(Qt::AlignLeft | Qt::AlignVCenter);
-  summary_->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
-  summary_->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  layout->addWidget(summary_, 0, Qt::AlignCenter);
-  setCentralWidget(central);
-
-  mode_ = new QLabel(tr("Mode: headless registration (simulated robot)"), this);
-  statusBar()->addPermanentWidget(mode_);
 }
 
-void MainWindow::show_run_summary(const QString& text) { summary_->setText(text); }
+void MainWindow::keyPressEvent(QKeyEvent* e) {
+  if (e->key() == Qt::Key_Plus || e->key() == Qt::Key_Minus) {
+    const int i = speed_->currentIndex() + (e->key() == Qt::Key_Plus ? 1 : -1);
+    speed_->setCurrentIndex(std::clamp(i, 0, speed_->count() - 1));
+    return;
+  }
+  QMainWindow::keyPressEvent(e);
+}
 
-QString MainWindow::summary_text() const { return summary_->text(); }
+std::filesystem::path MainWindow::session_map_path(const QString& name) const {
+  const QString dir = QStandardPaths::writableLocation(QStandardPaths::CacheLocation) + QStringLiteral("/sessions");
+  QDir().mkpath(dir);
+  const QString file = QStringLiteral("%1/%2-%3.terrain").arg(dir, name).arg(::getpid());
+  return std::filesystem::path(file.toStdString());
+}
 
-void MainWindow::set_mode_text(const QString& text) { mode_->setText(text); }
+bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
+  const QFileInfo fi(path);
+  if (!fi.exists()) {
+    report_error(tr("Open log"), tr("%1 does not exist.").arg(path));
+    return false;
+  }
+  if (fi.isFile()) {
+    if (fi.suffix().compare(QStringLiteral("terrain"), Qt::CaseInsensitive) == 0) return open_map(path);
+    report_error(tr("Open log"), tr("%1: only KITTI raw drive folders, simulator recordings and map files can be "
+                                    "played so far (Velodyne pcap playback is not built yet).")
+                                     .arg(path));
+    return false;
+  }
+  // A quick look before the old session goes: the reader checks the rest on its thread.
+  const QDir dir(path);
+  if (!dir.exists(QStringLiteral("velodyne_points")) && !dir.exists(QStringLiteral("oxts"))) {
+    report_error(tr("Open log"), tr("%1 is not a log: a KITTI raw drive folder (or a simulator recording) has "
+                                    "velodyne_points/ and oxts/.")
+                                     .arg(path));
+    return false;
+  }
+  const std::filesystem::path drive = path.toStdString();
+  SourceFactory open = [drive] { return std::make_unique<KittiRawReader>(drive, KittiReaderOptions{}); };
+  SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
+  const std::filesystem::path map = session_map_path(fi.fileName());
+  adopt(std::make_unique<PlaybackSession>(open, open, map, so), tr("Playback: %1").arg(fi.fileName()),
+        fi.absoluteFilePath());
+  return true;
+}
+
+bool MainWindow::open_map(const QString& path) {
+  if (!QFileInfo(path).isFile()) {
+    report_error(tr("Open map"), tr("%1 is not a file.").arg(path));
+    return false;
+  }
+  adopt(std::make_unique<PlaybackSession>(std::filesystem::path(path.toStdString())),
+        tr("Map (view only): %1").arg(QFileInfo(path).fileName()), QFileInfo(path).absoluteFilePath());
+  return true;
+}
+
+void MainWindow::open_simulator(double seconds, const OpenOptions& options) {
+  SourceFactory open = [seconds] {
+    sim::SimConfig config = *sim::standard_drive("default", 1, seconds);
+    return std::make_unique<sim::SimSource>(config);
+  };
+  SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
+  adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(QStringLiteral("simulator")), so),
+        tr("Simulated robot (playback)"), QString());
+}
+
+void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent) {
+  // The new session replaces the old one only once it has opened: a log that fails to open
+  // leaves what was open intact.
+  PlaybackSession* s = session.release();
+  s->setParent(this);
+  connect(s, &PlaybackSession::opened, this, [this, s, mode, recent] {
+    session_.reset(s);
+    s->setParent(nullptr);
+    if (!temp_map_.empty() && temp_map_ != s->map_path()) {
+      std::error_code ec;
+      for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(temp_map_.string() + suffix, ec);
+    }
+    temp_map_ = s->info().view_only ? std::filesystem::path() : s->map_path();
+    mode_ = mode;
+    if (!recent.isEmpty()) add_recent(recent);
+    on_opened();
+  });
+  connect(s, &PlaybackSession::failed, this, [this, s](const QString& message) {
+    if (session_.get() != s) {
+      s->deleteLater();  // never opened: the old session stays
+    }
+    on_failed(message);
+  });
+  connect(s, &PlaybackSession::updates_ready, this, [this, s] {
+    if (session_.get() == s) on_updates();
+  });
+  connect(s, &PlaybackSession::playback_finished, this, [this, s] {
+    if (session_.get() == s) on_finished();
+  });
+  connect(s, &PlaybackSession::progress, this, [this, s](double f) {
+    if (session_.get() != s) return;
+    progress_->setVisible(f < 1.0);
+    progress_->setValue(static_cast<int>(f * 100.0));
+  });
+  s->start();
+}
+
+void MainWindow::on_opened() {
+  const SessionInfo& info = session_->info();
+  scene_->clear();
+  scene_->set_rig(info.rig);
+  stats_->clear();
+  rebasing_ = false;
+  held_.clear();
+  shown_voxels_ = 0;
+  shown_batch_.reset();
+  rejected_ = 0;
+  measure_points_.clear();
+  last_pose_.reset();
+  timeline_->setRange(0, static_cast<int>(seconds_between(info.begin_ns, info.end_ns) * 1e3));
+  timeline_->setValue(0);
+  if (info.has_images && info.rig) {
+    std::vector<QString> names;
+    for (const CameraCalibration& c : info.rig->cameras) names.push_back(QString::fromStdString(c.name));
+    cameras_->set_cameras(names);
+  } else {
+    cameras_->show_message(info.view_only ? tr("A map file opened alone has no camera images") : tr("This log has no cameras"));
+  }
+  speed_->setCurrentIndex(static_cast<int>(std::distance(
+      kSpeeds.begin(), std::min_element(kSpeeds.begin(), kSpeeds.end(), [this](double a, double b) {
+        return std::abs(a - session_->speed()) < std::abs(b - session_->speed());
+      }))));
+  mode_label_->setText(mode_);
+  setWindowTitle(tr("Terrascope — %1").arg(info.name));
+  update_transport();
+  emit session_opened();
+}
+
+void MainWindow::on_updates() {
+  if (!session_) return;
+  std::vector<LiveUpdate> live = session_->take_live();
+  for (LiveUpdate& u : live) {
+    rejected_ += u.report.rejected ? 1U : 0U;
+    if (u.report.delta) {
+      stats_->add(u.report, seconds_between(session_->info().begin_ns, u.report.stamp_ns), image_bytes(u.report.delta->images));
+    }
+    recent_batches_ms_.push_back(wall_.elapsed());
+    while (recent_batches_ms_.size() > 20) recent_batches_ms_.pop_front();
+    if (rebasing_) {
+      held_.push_back(std::move(u));
+    } else if (!session_->viewing_past()) {
+      apply_live(u);
+    }
+  }
+  if (std::optional<PastView> past = session_->take_past()) {
+    show_past(*past);
+    if (rebasing_) {
+      for (const LiveUpdate& u : held_) {
+        if (u.report.store.map_index > past->map_batch) apply_live(u);
+      }
+      held_.clear();
+      rebasing_ = false;
+    }
+    emit past_shown();
+  }
+  update_transport();
+  view_->update();
+}
+
+void MainWindow::apply_live(const LiveUpdate& u) {
+  const TerrainDelta& d = *u.report.delta;
+  scene_->apply(d);
+  const SessionInfo& info = session_->info();
+  telemetry_->show_time(u.report.stamp_ns, info.begin_ns);
+  std::optional<double> track_speed;
+  if (d.T_world_lidar) {
+    if (last_pose_ && u.report.stamp_ns > last_pose_->first) {
+      track_speed = (d.T_world_lidar->translation() - last_pose_->second).head<2>().norm() /
+                    seconds_between(last_pose_->first, u.report.stamp_ns);
+    }
+    last_pose_ = {u.report.stamp_ns, d.T_world_lidar->translation()};
+  }
+  if (!d.nav.empty()) {
+    telemetry_->show_nav(d.nav.back(), track_speed);
+  } else {
+    telemetry_->show_nav_missing();
+  }
+  if (d.T_world_lidar) telemetry_->show_pose(*d.T_world_lidar);
+  double rate = 0.0;
+  if (recent_batches_ms_.size() > 1) {
+    rate = 1e3 * static_cast<double>(recent_batches_ms_.size() - 1) /
+           static_cast<double>(std::max<qint64>(1, recent_batches_ms_.back() - recent_batches_ms_.front()));
+  }
+  telemetry_->show_report(u.report, rate);
+  telemetry_->show_counts(u.voxels_total, rejected_, session_->totals().batches_dropped);
+  if (!d.images.empty()) cameras_->show_images(d.images);
+  shown_voxels_ = u.voxels_total;
+  shown_batch_ = u.report.store.map_index;
+  shown_time_ns_ = u.report.stamp_ns;
+}
+
+void MainWindow::show_past(const PastView& v) {
+  if (!v.state) return;
+  scene_->show(*v.state, v.trajectory);
+  const SessionInfo& info = session_->info();
+  telemetry_->show_time(v.state->pose ? v.state->pose->stamp_ns : v.at_ns, info.begin_ns);
+  if (!v.nav.empty()) {
+    telemetry_->show_nav(v.nav.back());
+  } else {
+    telemetry_->show_nav_missing();
+  }
+  if (v.state->pose && v.state->pose->T_world_lidar) telemetry_->show_pose(*v.state->pose->T_world_lidar);
+  telemetry_->show_counts(v.voxels_total, rejected_, session_->totals().batches_dropped);
+  telemetry_->show_past_batch(v.map_batch);
+  if (!v.images.empty()) cameras_->show_images(v.images);
+  shown_voxels_ = v.voxels_total;
+  shown_batch_ = v.map_batch;
+  shown_time_ns_ = v.state->pose ? v.state->pose->stamp_ns : v.at_ns;
+}
+
+void MainWindow::on_finished() {
+  update_transport();
+  statusBar()->showMessage(tr("End of the log: %1 voxels").arg(shown_voxels_), 5000);
+  emit playback_finished();
+}
+
+void MainWindow::on_failed(const QString& message) {
+  report_error(tr("Terrascope"), message);
+  update_transport();
+}
+
+void MainWindow::seek_seconds(double t_s) {
+  if (!session_) return;
+  const auto t = session_->info().begin_ns + static_cast<std::int64_t>(t_s * 1e9);
+  if (!session_->info().view_only && t > session_->processed_ns()) {
+    rebasing_ = false;  // running ahead: the view keeps following the live deltas
+  }
+  session_->seek(t);
+  update_transport();
+}
+
+void MainWindow::set_playing(bool playing) {
+  if (!session_) return;
+  if (playing) {
+    if (session_->viewing_past() && !session_->info().view_only) {
+      rebasing_ = true;
+      held_.clear();
+    }
+    session_->play();
+  } else {
+    session_->pause();
+  }
+  update_transport();
+}
+
+void MainWindow::update_transport() {
+  const bool open = session_ != nullptr;
+  const bool view_only = open && session_->info().view_only;
+  play_->setEnabled(open && !view_only);
+  step_->setEnabled(open && !view_only);
+  speed_->setEnabled(open && !view_only);
+  timeline_->setEnabled(open);
+  live_->setEnabled(open);
+  play_->setText(open && session_->playing() ? tr("Pause") : tr("Play"));
+  if (!open) {
+    time_label_->setText(tr("no log"));
+    return;
+  }
+  const SessionInfo& info = session_->info();
+  const double t = seconds_between(info.begin_ns, shown_time_ns_ > 0 ? shown_time_ns_ : info.begin_ns);
+  const double total = seconds_between(info.begin_ns, info.end_ns);
+  if (!slider_dragging_) timeline_->setValue(static_cast<int>(t * 1e3));
+  const double processed = session_->processed_ns() > info.begin_ns ? seconds_between(info.begin_ns, session_->processed_ns()) : 0.0;
+  time_label_->setText(tr("%1 / %2 s (mapped %3)%4")
+                           .arg(t, 0, 'f', 1)
+                           .arg(total, 0, 'f', 1)
+                           .arg(processed, 0, 'f', 1)
+                           .arg(session_->viewing_past() ? tr("  PAST") : QString()));
+}
+
+void MainWindow::update_status() {
+  if (render_frames_ > 0) {
+    fps_label_->setText(tr("render %1 ms").arg(render_ms_sum_ / static_cast<double>(render_frames_), 0, 'f', 0));
+  }
+  render_ms_sum_ = 0.0;
+  render_frames_ = 0;
+  if (session_ && recent_batches_ms_.size() > 1) {
+    // Log seconds per wall second over the last batches (0.1 s each).
+    const double wall_s = static_cast<double>(recent_batches_ms_.back() - recent_batches_ms_.front()) * 1e-3;
+    if (wall_s > 0) rtf_label_->setText(tr("pipeline %1× real time").arg(0.1 * static_cast<double>(recent_batches_ms_.size() - 1) / wall_s, 0, 'f', 2));
+  }
+  if (session_) dropped_label_->setText(tr("dropped %1").arg(session_->totals().batches_dropped));
+  if (const auto rss = resident_set_bytes()) {
+    memory_label_->setText(tr("%1 MB").arg(static_cast<double>(*rss) / 1e6, 0, 'f', 0));
+    telemetry_->show_memory(static_cast<double>(*rss) / 1e6);
+  }
+  update_transport();
+}
+
+void MainWindow::report_error(const QString& title, const QString& message) {
+  last_error_ = message;
+  std::fprintf(stderr, "terrascope: %s\n", message.toLocal8Bit().constData());
+  emit error_reported(message);
+  if (!quiet_errors) QMessageBox::warning(this, title, message);
+}
+
+void MainWindow::add_recent(const QString& path) {
+  QSettings settings;
+  QStringList recent = settings.value(QStringLiteral("recent")).toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > kMaxRecent) recent.removeLast();
+  settings.setValue(QStringLiteral("recent"), recent);
+  rebuild_recent_menu();
+}
+
+void MainWindow::rebuild_recent_menu() {
+  recent_menu_->clear();
+  const QStringList recent = QSettings().value(QStringLiteral("recent")).toStringList();
+  for (const QString& path : recent) {
+    connect(recent_menu_->addAction(path), &QAction::triggered, this, [this, path] { open_log(path); });
+  }
+  recent_menu_->setEnabled(!recent.isEmpty());
+}
+
+void MainWindow::open_dialog_log() {
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Open a KITTI raw drive or a simulator recording"));
+  if (!dir.isEmpty()) open_log(dir);
+}
+
+void MainWindow::open_dialog_map() {
+  const QString file = QFileDialog::getOpenFileName(this, tr("Open a map file"), QString(), tr("Maps (*.terrain)"));
+  if (!file.isEmpty()) open_map(file);
+}
+
+void MainWindow::export_map() {
+  if (!session_) return;
+  QMessageBox::information(this, tr("Export"),
+                           tr("The map of this session is %1.\nExport it with:\n  terrascope-cli export %1 --out DIR "
+                              "[--at T]")
+                               .arg(QString::fromStdString(session_->map_path().string())));
+}
+
+void MainWindow::toggle_measure(bool on) {
+  view_->set_click_capture(on);
+  measure_points_.clear();
+  measure_label_->setText(on ? tr("Measure: click two points") : QString());
+}
+
+void MainWindow::measure_click(int x, int y) {
+  vtkNew<vtkCellPicker> picker;
+  picker->SetTolerance(0.002);
+  if (picker->Pick(x, y, 0.0, view_->renderer()) == 0) {
+    measure_label_->setText(tr("Measure: nothing there"));
+    return;
+  }
+  const double* p = picker->GetPickPosition();
+  if (measure_points_.size() >= 2) measure_points_.clear();
+  measure_points_.emplace_back(p[0], p[1], p[2]);
+  if (measure_points_.size() == 1) {
+    measure_label_->setText(tr("Measure: from %1, %2, %3 m…").arg(p[0], 0, 'f', 2).arg(p[1], 0, 'f', 2).arg(p[2], 0, 'f', 2));
+  } else {
+    const Eigen::Vector3d d = measure_points_[1] - measure_points_[0];
+    measure_label_->setText(tr("Measure: %1 m (horizontal %2 m, rise %3 m)")
+                                .arg(d.norm(), 0, 'f', 2)
+                                .arg(d.head<2>().norm(), 0, 'f', 2)
+                                .arg(d.z(), 0, 'f', 2));
+  }
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  QSettings settings;
+  settings.setValue(QStringLiteral("window/geometry"), saveGeometry());
+  settings.setValue(QStringLiteral("window/state"), saveState());
+  QMainWindow::closeEvent(e);
+}
 
 }  // namespace terrascope::ui

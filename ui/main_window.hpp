@@ -1,26 +1,143 @@
 #pragma once
-// The operator's main window. For now: the shell that later issues fill (terrain view,
-// docks, timeline); it shows the summary of the embedded default run.
+// The operator's main window (ARCHITECTURE.md §7): the terrain view in the centre; camera,
+// telemetry and statistics docks; the transport bar (play/pause, step, speed, the timeline the
+// operator drags backward and forward); menus, toolbar and a status bar with the mode, render
+// rate, the pipeline's real-time factor, dropped batches and memory. Layout, recent files and
+// settings persist through QSettings.
 
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include <QElapsedTimer>
 #include <QMainWindow>
+#include <QStringList>
 
+#include "ui/playback_session.hpp"
+#include "ui/terrain_scene.hpp"
+
+class QAction;
+class QActionGroup;
+class QComboBox;
 class QLabel;
+class QMenu;
+class QProgressBar;
+class QSlider;
+class QTimer;
 
 namespace terrascope::ui {
+
+class VtkViewWidget;
+class TelemetryPanel;
+class CameraPanel;
+class StatsPanel;
+
+struct OpenOptions {
+  std::string texture = "auto";
+  double speed = 1.0;
+  bool autoplay = true;
+};
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
 
  public:
   explicit MainWindow(QWidget* parent = nullptr);
+  ~MainWindow() override;
 
-  void show_run_summary(const QString& text);
-  QString summary_text() const;
-  void set_mode_text(const QString& text);
+  // Each returns false (after a message box, unless `quiet`) when the input cannot be opened;
+  // what was open stays open then.
+  bool open_log(const QString& path, const OpenOptions& options = {});
+  bool open_map(const QString& path);
+  void open_simulator(double seconds, const OpenOptions& options = {});
+
+  PlaybackSession* session() const { return session_.get(); }
+  TerrainScene* scene() const { return scene_.get(); }
+  VtkViewWidget* view() const { return view_; }
+  TelemetryPanel* telemetry() const { return telemetry_; }
+  CameraPanel* cameras() const { return cameras_; }
+  StatsPanel* stats() const { return stats_; }
+  std::size_t shown_voxels() const { return shown_voxels_; }     // the count the view shows
+  std::optional<std::int64_t> shown_batch() const { return shown_batch_; }  // the map batch shown
+  std::int64_t shown_time_ns() const { return shown_time_ns_; }
+  bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
+  QString last_error() const { return last_error_; }
+  void seek_seconds(double t_s);  // into the log
+
+ signals:
+  void session_opened();
+  void playback_finished();
+  void past_shown();
+  void error_reported(const QString& message);
+
+ protected:
+  void closeEvent(QCloseEvent* e) override;
+  void keyPressEvent(QKeyEvent* e) override;
 
  private:
-  QLabel* summary_ = nullptr;
-  QLabel* mode_ = nullptr;
+  void build_menus();
+  void build_transport();
+  void build_docks();
+  void adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent);
+  void on_opened();
+  void on_updates();
+  void on_finished();
+  void on_failed(const QString& message);
+  void show_past(const PastView& view);
+  void apply_live(const LiveUpdate& u);
+  void update_transport();
+  void update_status();
+  void set_playing(bool playing);
+  void report_error(const QString& title, const QString& message);
+  void add_recent(const QString& path);
+  void rebuild_recent_menu();
+  void open_dialog_log();
+  void open_dialog_map();
+  void export_map();
+  void toggle_measure(bool on);
+  void measure_click(int x, int y);
+  std::filesystem::path session_map_path(const QString& name) const;
+
+  VtkViewWidget* view_ = nullptr;
+  std::unique_ptr<TerrainScene> scene_;
+  std::unique_ptr<PlaybackSession> session_;
+  TelemetryPanel* telemetry_ = nullptr;
+  CameraPanel* cameras_ = nullptr;
+  StatsPanel* stats_ = nullptr;
+  QAction* play_ = nullptr;
+  QAction* step_ = nullptr;
+  QAction* live_ = nullptr;
+  QAction* measure_ = nullptr;
+  QComboBox* speed_ = nullptr;
+  QSlider* timeline_ = nullptr;
+  QLabel* time_label_ = nullptr;
+  QProgressBar* progress_ = nullptr;
+  QLabel* mode_label_ = nullptr;
+  QLabel* fps_label_ = nullptr;
+  QLabel* rtf_label_ = nullptr;
+  QLabel* dropped_label_ = nullptr;
+  QLabel* memory_label_ = nullptr;
+  QLabel* measure_label_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QTimer* status_timer_ = nullptr;
+  QString last_error_;
+  QString mode_;
+  bool slider_dragging_ = false;
+  bool rebasing_ = false;  // returning from the past: live deltas wait for the newest state
+  std::vector<LiveUpdate> held_;  // …here
+  std::size_t shown_voxels_ = 0;
+  std::optional<std::int64_t> shown_batch_;
+  std::int64_t shown_time_ns_ = 0;
+  std::size_t rejected_ = 0;
+  std::deque<std::int64_t> recent_batches_ms_;  // wall times of the last live batches (rate)
+  QElapsedTimer wall_;
+  double render_ms_sum_ = 0.0;
+  std::size_t render_frames_ = 0;
+  std::vector<Eigen::Vector3d> measure_points_;
+  std::optional<std::pair<std::int64_t, Eigen::Vector3d>> last_pose_;  // the last live batch's, for the track speed
+  std::filesystem::path temp_map_;  // a log's session map, removed on close
 };
 
 }  // namespace terrascope::ui

@@ -20,12 +20,15 @@
 #include <vtkTexture.h>
 #include <vtkUnsignedCharArray.h>
 
-#include "core/export_colors.hpp"
+#include "core/export_colors.hpp"  // uncolored voxels
 #include "core/node_texture.hpp"
 
 namespace terrascope::ui {
 namespace {
 
+// Ground no camera has seen: a muted slate in the view (the exports' magenta would drown the
+// picture, as most ground is seen by the LiDAR long before a camera looks at it).
+constexpr std::array<std::uint8_t, 3> kUnseenGroundRgb = {74, 82, 98};
 constexpr vtkIdType kChunkCapacity = 1 << 16;  // voxels per point actor: one batch re-uploads ≤ 1 MiB
 constexpr std::array<double, 3> kGroundClassRgb = {0.62, 0.52, 0.36};
 constexpr std::array<std::uint8_t, 3> kNongroundClassRgb = {40, 170, 60};
@@ -158,8 +161,8 @@ void TerrainScene::update_mesh(const NodeMesh& mesh) {
     tcoords->SetTuple2(i, (double{p.x()} - x0) / node_size_m_, (double{p.y()} - y0) / node_size_m_);
     const auto& c = mesh.colors[static_cast<std::size_t>(i)];
     const bool seen = c[3] != 0;
-    rgb->SetTuple3(i, seen ? c[0] : kUnmappedVertexRgb[0], seen ? c[1] : kUnmappedVertexRgb[1],
-                   seen ? c[2] : kUnmappedVertexRgb[2]);
+    rgb->SetTuple3(i, seen ? c[0] : kUnseenGroundRgb[0], seen ? c[1] : kUnseenGroundRgb[1],
+                   seen ? c[2] : kUnseenGroundRgb[2]);
     height->SetValue(i, p.z());
     min_z_ = std::min(min_z_, p.z());
     max_z_ = std::max(max_z_, p.z());
@@ -198,9 +201,9 @@ void TerrainScene::update_texture(NodeKey key, const std::vector<std::uint32_t>&
   for (std::size_t i = 0; i < texels.size(); ++i) {
     const std::uint32_t t = texels[i];
     const bool seen = texel_quality(t) != 0;
-    out[3 * i + 0] = seen ? texel_r(t) : kUnmappedVertexRgb[0];
-    out[3 * i + 1] = seen ? texel_g(t) : kUnmappedVertexRgb[1];
-    out[3 * i + 2] = seen ? texel_b(t) : kUnmappedVertexRgb[2];
+    out[3 * i + 0] = seen ? texel_r(t) : kUnseenGroundRgb[0];
+    out[3 * i + 1] = seen ? texel_g(t) : kUnseenGroundRgb[1];
+    out[3 * i + 2] = seen ? texel_b(t) : kUnseenGroundRgb[2];
   }
   node.image->Modified();
   apply_coloring(node);
@@ -217,7 +220,7 @@ void TerrainScene::apply_coloring(NodeActor& node) {
         node.actor->SetTexture(node.texture);
         break;
       }
-      // A node no camera has painted yet shows its color mesh (magenta where unseen).
+      // A node no camera has painted yet shows its color mesh.
       [[fallthrough]];
     case GroundColoring::kColorMesh:
       m->ScalarVisibilityOn();

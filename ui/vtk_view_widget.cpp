@@ -131,6 +131,11 @@ void VtkViewWidget::forward_mouse(QMouseEvent* e, unsigned long event) {
 }
 
 void VtkViewWidget::mousePressEvent(QMouseEvent* e) {
+  if (capture_clicks_ && e->button() == Qt::LeftButton) {
+    const qreal dpr = devicePixelRatioF();
+    emit clicked(static_cast<int>(e->position().x() * dpr), static_cast<int>((height() - e->position().y()) * dpr));
+    return;
+  }
   switch (e->button()) {
     case Qt::LeftButton: forward_mouse(e, vtkCommand::LeftButtonPressEvent); break;
     case Qt::MiddleButton: forward_mouse(e, vtkCommand::MiddleButtonPressEvent); break;

@@ -32,11 +32,16 @@ class VtkViewWidget : public QOpenGLWidget {
   // the QApplication is made.
   static void set_default_surface_format();
 
+  // While capturing, a left click is not an orbit: it is reported as clicked() (in VTK display
+  // coordinates: pixels from the bottom-left corner), for the measuring tool.
+  void set_click_capture(bool on) { capture_clicks_ = on; }
+
   double last_render_ms() const { return last_render_ms_; }
   std::size_t frames() const { return frames_; }
 
  signals:
   void rendered(double ms);  // after each frame, with its render time
+  void clicked(int x, int y);
 
  protected:
   void initializeGL() override;
@@ -54,6 +59,7 @@ class VtkViewWidget : public QOpenGLWidget {
   vtkSmartPointer<vtkGenericOpenGLRenderWindow> window_;
   vtkSmartPointer<vtkGenericRenderWindowInteractor> interactor_;
   vtkSmartPointer<vtkRenderer> renderer_;
+  bool capture_clicks_ = false;
   double last_render_ms_ = 0.0;
   std::size_t frames_ = 0;
 };

@@ -267,6 +267,52 @@ TEST(MapStore, BadFilesGiveClearErrors) {
   expect_store_error(temp_map("missing.terrain"), MapOpen::kView, "no such map file");
 }
 
+// A node's blocks merged into one (compaction) still cut exactly at any batch, by the newest
+// first-seen time of each batch's voxels (schema 2). A schema-1 map refuses a read-only open,
+// migrates on a write open and keeps everything; its batches fall back to their own times.
+TEST(MapStore, MergedBlocksCutAtABatchAndASchemaOneMapMigrates) {
+  const fs::path path = temp_map("cut.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    for (int b = 0; b < 3; ++b) {
+      StoreBatch batch;
+      batch.index = b;
+      batch.stamp_ns = b * kSecond;  // the voxels are first seen up to 0.5 s after the batch time
+      for (int i = 0; i <= b; ++i) batch.voxels.push_back(voxel(10 * b + i, 3, 0, b * kSecond + i * kSecond / 4, VoxelClass::kNonground));
+      if (b == 2) batch.compact = {NodeKey{0, 0}};  // merges the node's three blocks into one
+      store.write(batch);
+    }
+  }
+  {
+    const MapStore store(path, MapOpen::kView);
+    EXPECT_EQ(store.voxels({0, 0}, INT64_MAX, 0).size(), 0U);  // the merged block carries batch 2 only
+    EXPECT_EQ(store.last_voxel_ns_through(1), kSecond + kSecond / 4);
+    const std::vector<BatchPose> trajectory = store.trajectory();
+    ASSERT_EQ(trajectory.size(), 3U);
+    const std::vector<NodeKey> region = {{0, 0}};
+    EXPECT_EQ(terrain_after(store, region, trajectory[0]).nonground.size(), 1U);
+    EXPECT_EQ(terrain_after(store, region, trajectory[1]).nonground.size(), 3U);
+    EXPECT_EQ(terrain_after(store, region, trajectory[2]).nonground.size(), 6U);
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "ALTER TABLE batches DROP COLUMN last_voxel_ns; PRAGMA user_version = 1", nullptr, nullptr,
+                           nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  expect_store_error(path, MapOpen::kView, "open it once for writing to migrate");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    EXPECT_EQ(store.info().schema_version, kMapSchemaVersion);
+    EXPECT_EQ(store.trajectory().size(), 3U);
+    EXPECT_EQ(store.last_voxel_ns_through(1), kSecond);  // no voxel times in schema 1: the batch's own
+    EXPECT_EQ(store.voxels({0, 0}).size(), 6U);
+  }
+}
+
 TEST(MapStore, ATruncatedFileIsReportedAndDoesNotCrash) {
   const fs::path path = temp_map("truncated.terrain");
   {

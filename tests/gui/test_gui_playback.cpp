@@ -1,0 +1,237 @@
+// The operator application under a real X server (Xvfb, Mesa GL): a log plays to the end, the
+// window is grabbed and the picture is checked for what it must contain; scrubbing back to the
+// middle shows the voxel count that `terrascope-cli build` printed for that batch.
+//
+// Pixel classes come from the class colouring, whose colours are known: ground brown (lit, so
+// its brightness varies but not its hue) and nonground voxels pure green (unlit).
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QEventLoop>
+#include <QImage>
+#include <QStandardPaths>
+#include <QTimer>
+
+#include "core/kitti_raw_reader.hpp"
+#include "ui/camera_panel.hpp"
+#include "ui/main_window.hpp"
+#include "ui/telemetry_panel.hpp"
+#include "ui/vtk_view_widget.hpp"
+
+namespace terrascope::ui {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kKitti = fs::path(TERRASCOPE_DATA_DIR) / "kitti-raw-0013/2011_09_26/2011_09_26_drive_0013_sync";
+const fs::path kOut = fs::path(TERRASCOPE_GUI_OUT);
+
+// Runs the event loop until `done` or the timeout; true when done.
+bool wait_for(const std::function<bool()>& done, int timeout_ms) {
+  QElapsedTimer t;
+  t.start();
+  while (!done()) {
+    if (t.elapsed() > timeout_ms) return false;
+    QApplication::processEvents(QEventLoop::AllEvents, 50);
+  }
+  return true;
+}
+
+struct PixelCounts {
+  double ground = 0.0, voxels = 0.0, background = 0.0;
+  std::size_t total = 0;
+};
+
+bool is_ground_class(QRgb p) {
+  const double r = qRed(p), g = qGreen(p), b = qBlue(p);
+  if (r < 25) return false;
+  const double gr = g / r, br = b / r;  // the brown (0.62, 0.52, 0.36) lit: ratios 0.84, 0.58
+  return gr > 0.74 && gr < 0.94 && br > 0.45 && br < 0.72;
+}
+
+bool is_voxel_class(QRgb p) {  // (40, 170, 60), unlit
+  return std::abs(qRed(p) - 40) < 14 && std::abs(qGreen(p) - 170) < 14 && std::abs(qBlue(p) - 60) < 14;
+}
+
+bool is_background(QRgb p) { return qBlue(p) > qRed(p) + 12 && qBlue(p) >= qGreen(p); }  // the blue-grey gradient
+
+PixelCounts classify(const QImage& image) {
+  PixelCounts c;
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) {
+      const QRgb p = image.pixel(x, y);
+      c.ground += is_ground_class(p) ? 1.0 : 0.0;
+      c.voxels += is_voxel_class(p) ? 1.0 : 0.0;
+      c.background += is_background(p) ? 1.0 : 0.0;
+      ++c.total;
+    }
+  }
+  const auto n = static_cast<double>(c.total);
+  c.ground /= n;
+  c.voxels /= n;
+  c.background /= n;
+  return c;
+}
+
+// Ground pixels (by the class picture) whose texture-mode colour is a camera's: neither the
+// slate of unseen ground (blue above red) nor unchanged.
+double textured_fraction(const QImage& cls, const QImage& tex) {
+  double ground = 0.0, textured = 0.0;
+  for (int y = 0; y < cls.height(); ++y) {
+    for (int x = 0; x < cls.width(); ++x) {
+      if (!is_ground_class(cls.pixel(x, y))) continue;
+      ground += 1.0;
+      const QRgb p = tex.pixel(x, y);
+      textured += (qBlue(p) <= qRed(p) + 8) && !is_ground_class(p) ? 1.0 : 0.0;
+    }
+  }
+  return ground > 0 ? textured / ground : 0.0;
+}
+
+double image_stddev(const QImage& image) {
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t n = 0;
+  for (int y = 0; y < image.height(); y += 2) {
+    for (int x = 0; x < image.width(); x += 2) {
+      const double v = qGray(image.pixel(x, y));
+      sum += v;
+      sum2 += v * v;
+      ++n;
+    }
+  }
+  const double mean = sum / static_cast<double>(n);
+  return std::sqrt(std::max(0.0, sum2 / static_cast<double>(n) - mean * mean));
+}
+
+// The running totals `terrascope-cli build` prints, by batch.
+std::map<long, long> cli_running_totals(const fs::path& log, const std::string& tag) {
+  const fs::path map = kOut / (tag + "-cli.terrain");
+  for (const char* s : {"", "-wal", "-shm"}) fs::remove(map.string() + s);
+  const std::string cmd = std::string(TERRASCOPE_CLI) + " build '" + log.string() + "' --map '" + map.string() +
+                          "' --texture off 2>&1";
+  std::map<long, long> totals;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return totals;
+  char line[1024];
+  const std::regex re(R"(batch +(\d+) +t .* new +\d+ +total +(\d+))");
+  while (std::fgets(line, sizeof line, pipe) != nullptr) {
+    std::cmatch m;
+    if (std::regex_search(line, m, re)) totals[std::stol(m[1].str())] = std::stol(m[2].str());
+  }
+  ::pclose(pipe);
+  return totals;
+}
+
+struct Expectations {
+  double min_ground = 0.0, min_voxels = 0.0, min_textured = 0.0;
+};
+
+void play_check_and_scrub(const fs::path& log, const std::string& tag, const Expectations& expect) {
+  MainWindow w;
+  w.quiet_errors = true;
+  w.resize(1280, 800);
+  w.show();
+  ASSERT_TRUE(w.open_log(QString::fromStdString(log.string()), {.texture = "cpu", .speed = 8.0, .autoplay = true}));
+  bool finished = false;
+  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 600'000)) << "playback did not end";
+  ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
+  wait_for([] { return false; }, 300);  // the last frame
+
+  // The picture: ground and voxels, by their class colours, from the same camera.
+  w.scene()->set_coloring(GroundColoring::kClass);
+  const QImage cls = w.view()->grabFramebuffer();
+  w.scene()->set_coloring(GroundColoring::kTexture);
+  const QImage tex = w.view()->grabFramebuffer();
+  w.grab().save(QString::fromStdString((kOut / (tag + "-end.png")).string()));
+  cls.save(QString::fromStdString((kOut / (tag + "-end-class.png")).string()));
+  const PixelCounts c = classify(cls);
+  const double textured = textured_fraction(cls, tex);
+  std::printf("%s: view %zu px: ground %.1f %%, voxels %.1f %%, background %.1f %%; textured ground %.1f %%\n", tag.c_str(),
+              c.total, 100 * c.ground, 100 * c.voxels, 100 * c.background, 100 * textured);
+  EXPECT_GE(c.ground, expect.min_ground);
+  EXPECT_GE(c.voxels, expect.min_voxels);
+  EXPECT_GE(textured, expect.min_textured);
+
+  // The camera thumbnails hold real pictures, and telemetry shows the last batch's fix.
+  ASSERT_GE(w.cameras()->thumbnails(), 1U);
+  const QImage cam = w.cameras()->image(0);
+  ASSERT_FALSE(cam.isNull());
+  EXPECT_GT(image_stddev(cam), 15.0);
+  KittiRawReader reader(log, KittiReaderOptions{.load_images = false});
+  const SensorBatch last = reader.read(reader.size() - 1);
+  ASSERT_FALSE(last.nav.empty());
+  const std::string latlon = w.telemetry()->value(QStringLiteral("Lat / lon")).toStdString();
+  double lat = 0, lon = 0;
+  ASSERT_EQ(std::sscanf(latlon.c_str(), "%lf°, %lf°", &lat, &lon), 2) << latlon;
+  EXPECT_NEAR(lat, last.nav.back().lat_deg, 1e-7);
+  EXPECT_NEAR(lon, last.nav.back().lon_deg, 1e-7);
+  EXPECT_EQ(w.shown_batch(), static_cast<std::int64_t>(reader.size() - 1));
+
+  // Scrub back to the middle: the view shows the terrain of then, with the CLI's count.
+  const std::map<long, long> totals = cli_running_totals(log, tag);
+  ASSERT_EQ(totals.size(), reader.size());
+  EXPECT_EQ(static_cast<long>(w.shown_voxels()), totals.rbegin()->second);
+  bool past = false;
+  QObject::connect(&w, &MainWindow::past_shown, [&] { past = true; });
+  const double middle_s = static_cast<double>(reader.stamp_ns(reader.size() / 2) - reader.stamp_ns(0)) * 1e-9;
+  w.seek_seconds(middle_s);
+  ASSERT_TRUE(wait_for([&] { return past; }, 120'000));
+  wait_for([] { return false; }, 300);
+  w.grab().save(QString::fromStdString((kOut / (tag + "-middle.png")).string()));
+  ASSERT_TRUE(w.shown_batch().has_value());
+  const long batch = static_cast<long>(*w.shown_batch());
+  EXPECT_EQ(batch, static_cast<long>(reader.size() / 2));
+  ASSERT_TRUE(totals.count(batch));
+  EXPECT_EQ(static_cast<long>(w.shown_voxels()), totals.at(batch)) << "batch " << batch;
+  EXPECT_LT(w.shown_voxels(), static_cast<std::size_t>(totals.rbegin()->second));
+  EXPECT_EQ(w.telemetry()->value(QStringLiteral("Voxels")).toLong(), totals.at(batch));
+}
+
+TEST(GuiPlayback, SimulatorRecordingPlaysToTheEndAndScrubsBack) {
+  const fs::path log = kOut / "sim-recording";
+  fs::remove_all(log);
+  const std::string cmd =
+      std::string(TERRASCOPE_SIM) + " record --seconds 6 --out '" + log.string() + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  play_check_and_scrub(log, "sim", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3});
+}
+
+TEST(GuiPlayback, KittiSamplePlaysToTheEndAndScrubsBack) {
+  if (!fs::exists(kKitti)) GTEST_SKIP() << "KITTI sample not found at " << kKitti << " (../shared/data is absent)";
+  play_check_and_scrub(kKitti, "kitti", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3});
+}
+
+TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
+  MainWindow w;
+  w.quiet_errors = true;
+  w.show();
+  const fs::path empty = kOut / "not-a-log";
+  fs::create_directories(empty);
+  EXPECT_FALSE(w.open_log(QString::fromStdString(empty.string())));
+  EXPECT_NE(w.last_error().indexOf(QStringLiteral("is not a log")), -1) << w.last_error().toStdString();
+  const fs::path junk = kOut / "junk.pcap";
+  { std::FILE* f = std::fopen(junk.c_str(), "wb"); std::fputs("not a capture", f); std::fclose(f); }
+  EXPECT_FALSE(w.open_log(QString::fromStdString(junk.string())));
+  EXPECT_EQ(w.session(), nullptr);  // nothing was open, nothing is
+}
+
+}  // namespace
+}  // namespace terrascope::ui
+
+int main(int argc, char** argv) {
+  QStandardPaths::setTestModeEnabled(true);  // settings and caches of the test, not the user's
+  terrascope::ui::VtkViewWidget::set_default_surface_format();
+  QApplication app(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

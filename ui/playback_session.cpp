@@ -1,0 +1,272 @@
+#include "ui/playback_session.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include <QMetaObject>
+
+#include "core/map_store.hpp"
+#include "gpu/texture_backend.hpp"
+
+namespace terrascope::ui {
+namespace {
+
+constexpr std::size_t kMaxStagedUpdates = 8;  // the pipeline waits (losslessly) beyond this
+
+void remove_map(const std::filesystem::path& p) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(p.string() + suffix, ec);
+}
+
+// The log's batch of t: the last one stamped ≤ t (the first for t before the log).
+std::size_t batch_of(const BatchSource& source, std::int64_t t_ns) {
+  std::size_t lo = 0, hi = source.size();
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (source.stamp_ns(mid) <= t_ns) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+}  // namespace
+
+PlaybackSession::PlaybackSession(SourceFactory open_source, SourceFactory open_second, std::filesystem::path map_path,
+                                 SessionOptions options, QObject* parent)
+    : QObject(parent),
+      open_source_(std::move(open_source)),
+      open_second_(std::move(open_second)),
+      map_path_(std::move(map_path)),
+      options_(std::move(options)) {}
+
+PlaybackSession::PlaybackSession(std::filesystem::path map_file, QObject* parent)
+    : QObject(parent), map_path_(std::move(map_file)), view_only_(true) {}
+
+PlaybackSession::~PlaybackSession() {
+  {
+    const std::lock_guard lock(mutex_);
+    quitting_ = true;
+  }
+  query_wanted_.notify_all();
+  pacer_.stop();  // the pipeline's next report stops it
+  if (pipeline_thread_.joinable()) pipeline_thread_.join();
+  if (query_thread_.joinable()) query_thread_.join();
+}
+
+void PlaybackSession::start() {
+  if (!view_only_) pipeline_thread_ = std::thread([this] { run_pipeline(); });
+  query_thread_ = std::thread([this] { run_queries(); });
+}
+
+void PlaybackSession::play() {
+  if (viewing_past_ && !view_only_) go_live();
+  pacer_.play();
+}
+
+void PlaybackSession::pause() { pacer_.pause(); }
+void PlaybackSession::set_speed(double speed) { pacer_.set_speed(speed); }
+
+void PlaybackSession::step() {
+  if (viewing_past_ && !view_only_) go_live();
+  pacer_.pause();
+  pacer_.step();
+}
+
+void PlaybackSession::seek(std::int64_t t_ns) {
+  if (!view_only_ && t_ns > processed_ns_.load()) {
+    // Not processed yet: run there as fast as possible, then pause. The view follows live.
+    viewing_past_ = false;
+    seek_target_ns_.store(t_ns);
+    pacer_.run_until(t_ns);
+    return;
+  }
+  pacer_.pause();
+  viewing_past_ = true;
+  {
+    const std::lock_guard lock(mutex_);
+    query_at_ = t_ns;  // the newest request wins
+  }
+  query_wanted_.notify_all();
+}
+
+void PlaybackSession::go_live() {
+  // The view must show the newest state again before the next deltas apply on top of it.
+  seek(processed_ns_.load());
+  viewing_past_ = false;
+}
+
+PipelineTotals PlaybackSession::totals() const {
+  const std::lock_guard lock(const_cast<std::mutex&>(mutex_));
+  return totals_;
+}
+
+std::vector<LiveUpdate> PlaybackSession::take_live() {
+  std::vector<LiveUpdate> out;
+  {
+    const std::lock_guard lock(mutex_);
+    out.swap(live_);
+    announced_.store(false);
+  }
+  query_wanted_.notify_all();  // also wakes a pipeline thread waiting for room
+  return out;
+}
+
+std::optional<PastView> PlaybackSession::take_past() {
+  const std::lock_guard lock(mutex_);
+  announced_.store(false);
+  return std::exchange(past_, std::nullopt);
+}
+
+void PlaybackSession::announce() {
+  if (!announced_.exchange(true)) {
+    QMetaObject::invokeMethod(this, [this] { emit updates_ready(); }, Qt::QueuedConnection);
+  }
+}
+
+void PlaybackSession::run_pipeline() {
+  try {
+    source_ = open_source_();
+    info_.name = QString::fromStdString(source_->name());
+    info_.batches = source_->size();
+    if (info_.batches == 0) throw Error(source_->name() + ": the log has no batches");
+    info_.begin_ns = source_->stamp_ns(0);
+    info_.end_ns = source_->stamp_ns(info_.batches - 1);
+    info_.rig = source_->rig();
+    info_.has_images = info_.rig && !info_.rig->cameras.empty();
+    QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
+
+    PipelineConfig config;
+    config.deltas = true;
+    config.terrain.color = options_.texture != "off" || info_.has_images;
+    if (options_.texture != "off" && info_.has_images) {
+      if (const auto backend = gpu::parse_texture_backend(options_.texture)) {
+        config.make_painter =
+            gpu::texture_painter_factory(*backend, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
+      }
+    }
+    remove_map(map_path_);
+    StoreConfig store;
+    store.path = map_path_;
+    store.source_name = source_->name();
+    config.store = store;
+    pipeline_ = std::make_unique<TerrainPipeline>(*source_, config);
+    pacer_.set_speed(options_.speed);
+    if (options_.autoplay) pacer_.play();
+
+    const PipelineTotals totals = pipeline_->run([this](const BatchReport& r) {
+      if (!pacer_.wait_until_due(r.stamp_ns)) {
+        pipeline_->stop();
+        return;
+      }
+      voxels_total_ += r.counters.new_voxels;
+      durable_any_.store(true);
+      processed_ns_.store(r.stamp_ns);
+      {
+        std::unique_lock lock(mutex_);
+        query_wanted_.wait(lock, [this] { return quitting_ || live_.size() < kMaxStagedUpdates; });
+        live_.push_back({r, voxels_total_});
+      }
+      const std::int64_t target = seek_target_ns_.load();
+      if (target > INT64_MIN && info_.end_ns > info_.begin_ns) {
+        const double f = static_cast<double>(r.stamp_ns - info_.begin_ns) /
+                         static_cast<double>(std::max<std::int64_t>(1, target - info_.begin_ns));
+        QMetaObject::invokeMethod(this, [this, f] { emit progress(std::min(1.0, f)); }, Qt::QueuedConnection);
+        if (r.stamp_ns >= target) seek_target_ns_.store(INT64_MIN);
+      }
+      announce();
+    });
+    {
+      const std::lock_guard lock(mutex_);
+      totals_ = totals;
+    }
+    finished_.store(true);
+    if (!pacer_.stopped()) QMetaObject::invokeMethod(this, [this] { emit playback_finished(); }, Qt::QueuedConnection);
+  } catch (const std::exception& e) {
+    const QString message = QString::fromStdString(e.what());
+    finished_.store(true);
+    QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
+  }
+}
+
+void PlaybackSession::run_queries() {
+  std::unique_ptr<MapStore> store;
+  std::unique_ptr<BatchSource> second;
+  try {
+    if (view_only_) {
+      store = std::make_unique<MapStore>(map_path_, MapOpen::kView);
+      const std::vector<BatchPose> trajectory = store->trajectory();
+      if (trajectory.empty()) throw Error(map_path_.string() + ": the map has no batches");
+      info_.name = QString::fromStdString(map_path_.filename().string());
+      info_.view_only = true;
+      info_.has_images = false;
+      info_.batches = trajectory.size();
+      info_.begin_ns = trajectory.front().stamp_ns;
+      info_.end_ns = trajectory.back().stamp_ns;
+      processed_ns_.store(info_.end_ns);
+      finished_.store(true);
+      QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
+      {
+        const std::lock_guard lock(mutex_);
+        if (!query_at_) query_at_ = info_.end_ns;  // open on the whole map
+      }
+    }
+  } catch (const std::exception& e) {
+    const QString message = QString::fromStdString(e.what());
+    QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
+    return;
+  }
+  for (;;) {
+    std::int64_t at_ns = 0;
+    {
+      std::unique_lock lock(mutex_);
+      query_wanted_.wait(lock, [this] { return quitting_ || query_at_.has_value(); });
+      if (quitting_) return;
+      at_ns = *std::exchange(query_at_, std::nullopt);
+    }
+    try {
+      if (!store) {
+        if (!durable_any_.load()) continue;  // nothing is in the map yet
+        store = std::make_unique<MapStore>(map_path_, MapOpen::kRead);
+      }
+      if (!second && open_second_) second = open_second_();
+      PastView view = query(*store, second.get(), at_ns);
+      {
+        const std::lock_guard lock(mutex_);
+        past_ = std::move(view);
+      }
+      announce();
+    } catch (const std::exception& e) {
+      const QString message = QString::fromStdString(e.what());
+      QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
+    }
+  }
+}
+
+PastView PlaybackSession::query(MapStore& store, BatchSource* second, std::int64_t at_ns) {
+  PastView view;
+  view.at_ns = at_ns;
+  const std::optional<BatchPose> batch = store.batch_at(at_ns);
+  if (!batch) return view;
+  const std::vector<NodeKey> keys = store.node_keys();
+  auto state = std::make_shared<TerrainState>(terrain_after(store, keys, *batch));
+  view.map_batch = batch->index;
+  view.voxels_total = state->nonground.size() + state->ground_voxels;
+  for (const BatchPose& p : store.trajectory()) {
+    if (p.index > batch->index) break;
+    if (p.T_world_lidar) view.trajectory.push_back(p.T_world_lidar->translation());
+  }
+  view.state = std::move(state);
+  if (second != nullptr && second->size() > 0) {
+    const std::size_t i = batch_of(*second, batch->stamp_ns);
+    SensorBatch b = second->read(i);
+    view.batch = i;
+    view.images = std::move(b.images);
+    view.nav = std::move(b.nav);
+  }
+  return view;
+}
+
+}  // namespace terrascope::ui
