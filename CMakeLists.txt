@@ -13,6 +13,7 @@ option(TERRASCOPE_BUILD_BENCHMARKS "Build the Google Benchmark programs (needs P
 option(TERRASCOPE_BUILD_UI "Build the Qt6 user interface" ON)
 option(TERRASCOPE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
+include(GNUInstallDirs)
 include(TerrascopeWarnings)
 include(TerrascopeCcache)
 
@@ -44,3 +45,21 @@ if(TERRASCOPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Installation and the Debian package: `cpack -G DEB` in a build folder. dpkg-shlibdeps works
+# out the library packages the binaries need, so apt pulls them on a fresh Debian 12.
+install(FILES resources/terrascope.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications)
+install(FILES resources/terrascope.svg DESTINATION ${CMAKE_INSTALL_DATADIR}/icons/hicolor/scalable/apps)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+set(CPACK_PACKAGE_NAME terrascope)
+set(CPACK_PACKAGE_VENDOR "Terrascope developers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Live photo-textured 3D terrain for mobile robot operators")
+set(CPACK_PACKAGE_CONTACT "Terrascope developers <terrascope@localhost>")
+set(CPACK_PACKAGE_INSTALL_DIRECTORY terrascope)
+set(CPACK_STRIP_FILES ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# Loaded at run time, not linked: Mesa's GL drivers (llvmpipe where there is no GPU).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libgl1-mesa-dri, libegl1")
+include(CPack)

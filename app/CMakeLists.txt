@@ -12,3 +12,8 @@ endif()
 add_executable(terrascope-sim terrascope_sim.cpp)
 target_link_libraries(terrascope-sim PRIVATE terrascope_core CLI11::CLI11 opencv_imgcodecs)
 terrascope_set_warnings(terrascope-sim)
+
+install(TARGETS terrascope-cli terrascope-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TERRASCOPE_BUILD_UI)
+  install(TARGETS terrascope RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -99,3 +99,10 @@ target_compile_definitions(terrascope_store_tests PRIVATE TERRASCOPE_CLI="$<TARG
 add_dependencies(terrascope_store_tests terrascope-cli)
 terrascope_set_warnings(terrascope_store_tests)
 gtest_discover_tests(terrascope_store_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The Debian package (cpack, dpkg-deb).
+if(TERRASCOPE_BUILD_UI)
+  add_test(NAME package.deb
+    COMMAND ${CMAKE_COMMAND} -DCPACK=${CMAKE_CPACK_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/package_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/package.cmake)
+endif()

@@ -1,0 +1,28 @@
+# `cpack -G DEB` makes a .deb with the three programs, the desktop entry and the icon, whose
+# dependencies name the Debian library packages the binaries link (dpkg-shlibdeps).
+execute_process(COMMAND ${CPACK} -G DEB --config ${BUILD}/CPackConfig.cmake -B ${OUT}
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "cpack failed (${rc}): ${out} ${err}")
+endif()
+file(GLOB debs ${OUT}/terrascope_*.deb)
+list(LENGTH debs n)
+if(NOT n EQUAL 1)
+  message(FATAL_ERROR "expected one .deb in ${OUT}, found: ${debs}")
+endif()
+execute_process(COMMAND dpkg-deb -c ${debs} OUTPUT_VARIABLE contents RESULT_VARIABLE rc)
+foreach(path ./usr/bin/terrascope ./usr/bin/terrascope-cli ./usr/bin/terrascope-sim
+             ./usr/share/applications/terrascope.desktop ./usr/share/icons/hicolor/scalable/apps/terrascope.svg)
+  string(FIND "${contents}" "${path}\n" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "the package has no ${path}:\n${contents}")
+  endif()
+endforeach()
+execute_process(COMMAND dpkg-deb -f ${debs} Depends OUTPUT_VARIABLE depends RESULT_VARIABLE rc)
+foreach(dep libqt6widgets6 libqt6openglwidgets6 libvtk9.1 libembree3-3 libsqlite3-0 libgl1-mesa-dri)
+  string(FIND "${depends}" "${dep}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "Depends lacks ${dep}: ${depends}")
+  endif()
+endforeach()
+message(STATUS "package ${debs}: Depends: ${depends}")
