@@ -9,7 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "app/cli_exports.hpp"
+#include "core/terrain_exports.hpp"
 #include "app/cli_output.hpp"
 #include "core/build_summary.hpp"
 #include "core/error.hpp"

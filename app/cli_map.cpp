@@ -6,7 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "app/cli_exports.hpp"
+#include "core/terrain_exports.hpp"
 #include "app/cli_output.hpp"
 #include "core/map_store.hpp"
 #include "core/terrain_at_time.hpp"

@@ -29,6 +29,8 @@
 #include <vtkRenderer.h>
 
 #include "core/kitti_raw_reader.hpp"
+#include "core/map_store.hpp"
+#include "core/terrain_exports.hpp"
 #include "core/process_memory.hpp"
 #include "core/sim/drives.hpp"
 #include "core/sim/sim_source.hpp"
@@ -94,6 +96,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
 }
 
 MainWindow::~MainWindow() {
+  if (export_thread_.joinable()) export_thread_.join();
   session_.reset();  // joins its threads before the map file goes
   if (!temp_map_.empty()) {
     std::error_code ec;
@@ -243,6 +246,29 @@ void MainWindow::build_menus() {
       view_->update();
     });
   }
+  QAction* voxels = view->addAction(tr("&Voxels"));
+  voxels->setCheckable(true);
+  voxels->setChecked(true);
+  voxels->setShortcut(Qt::Key_V);
+  connect(voxels, &QAction::toggled, this, [this](bool on) {
+    scene_->set_voxels_visible(on);
+    view_->update();
+  });
+  QMenu* budget = view->addMenu(tr("Point &budget"));
+  auto* budgets = new QActionGroup(this);
+  const std::size_t current = QSettings().value(QStringLiteral("view/point_budget"), 250'000).toULongLong();
+  scene_->set_point_budget(current);
+  for (const std::size_t b : {std::size_t{250'000}, std::size_t{500'000}, std::size_t{1'000'000}, std::size_t{0}}) {
+    QAction* a = budget->addAction(b == 0 ? tr("All voxels") : tr("%1 k voxels").arg(b / 1000));
+    a->setCheckable(true);
+    a->setChecked(b == current);
+    budgets->addAction(a);
+    connect(a, &QAction::triggered, this, [this, b] {
+      scene_->set_point_budget(b);
+      QSettings().setValue(QStringLiteral("view/point_budget"), static_cast<qulonglong>(b));
+      view_->update();
+    });
+  }
   QAction* reset = view->addAction(tr("&Reset camera"));
   reset->setShortcut(Qt::Key_R);
   connect(reset, &QAction::triggered, this, [this] {
@@ -263,7 +289,7 @@ void MainWindow::build_menus() {
     QMessageBox::information(this, tr("Keyboard shortcuts"),
                              tr("Space  play / pause\n.  step one batch\nEnd  back to live\n+ / −  speed\n"
                                 "1–4  texture, color mesh, height, class\nT / C / O  top, chase, free orbit\n"
-                                "R  reset camera\nM  measure distance\nCtrl+O  open log\nCtrl+M  open map\n"
+                                "V  voxels on / off\nR  reset camera\nM  measure distance\nCtrl+O  open log\nCtrl+M  open map\n"
                                 "Ctrl+E  export\nCtrl+Q  quit"));
   });
   connect(help->addAction(tr("&About Terrascope")), &QAction::triggered, this, [this] {
@@ -550,7 +576,10 @@ void MainWindow::update_transport() {
 
 void MainWindow::update_status() {
   if (render_frames_ > 0) {
-    fps_label_->setText(tr("render %1 ms").arg(render_ms_sum_ / static_cast<double>(render_frames_), 0, 'f', 0));
+    fps_label_->setText(tr("render %1 ms, %2 k of %3 k voxels drawn")
+                            .arg(render_ms_sum_ / static_cast<double>(render_frames_), 0, 'f', 0)
+                            .arg(scene_->counts().voxels_drawn / 1000)
+                            .arg(scene_->counts().voxels / 1000));
   }
   render_ms_sum_ = 0.0;
   render_frames_ = 0;
@@ -605,10 +634,61 @@ void MainWindow::open_dialog_map() {
 
 void MainWindow::export_map() {
   if (!session_) return;
-  QMessageBox::information(this, tr("Export"),
-                           tr("The map of this session is %1.\nExport it with:\n  terrascope-cli export %1 --out DIR "
-                              "[--at T]")
-                               .arg(QString::fromStdString(session_->map_path().string())));
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the terrain shown into a folder"));
+  if (!dir.isEmpty()) export_to(dir);
+}
+
+void MainWindow::export_to(const QString& dir) {
+  if (!session_ || !shown_batch_) {
+    report_error(tr("Export"), tr("Nothing is shown yet."));
+    return;
+  }
+  if (export_thread_.joinable()) export_thread_.join();
+  const std::filesystem::path map = session_->map_path();
+  const MapOpen mode = session_->info().view_only ? MapOpen::kView : MapOpen::kRead;
+  const std::int64_t batch = *shown_batch_;
+  const std::filesystem::path out = dir.toStdString();
+  statusBar()->showMessage(tr("Exporting batch %1 to %2…").arg(batch).arg(dir));
+  export_thread_ = std::thread([this, map, mode, batch, out] {
+    QString error, summary;
+    try {
+      const MapStore store(map, mode);
+      std::optional<BatchPose> pose;
+      for (const BatchPose& p : store.trajectory()) {
+        if (p.index == batch) pose = p;
+      }
+      if (!pose) throw StoreError(map.string() + ": no batch " + std::to_string(batch));
+      GroundMeshConfig mesh;
+      if (const auto cell = store.meta("cell_size_m")) mesh.cell_size_m = std::stod(*cell);
+      const std::vector<NodeKey> keys = store.node_keys();
+      const TerrainState state = terrain_after(store, keys, *pose, mesh);
+      std::filesystem::create_directories(out);
+      TerrainExport e;
+      e.nonground.emplace_back(state.nonground);
+      e.mdb = &state.mdb;
+      e.tdb = state.tdb.size() > 0 ? &state.tdb : nullptr;
+      write_terrain_exports(out, e);
+      summary = tr("Exported %1 voxels (%2 ground), %3 nodes, %4 textures to %5")
+                    .arg(state.nonground.size() + state.ground_voxels)
+                    .arg(state.ground_voxels)
+                    .arg(state.mdb.nodes().size())
+                    .arg(state.tdb.size())
+                    .arg(QString::fromStdString(out.string()));
+    } catch (const std::exception& ex) {
+      error = QString::fromStdString(ex.what());
+    }
+    QMetaObject::invokeMethod(
+        this,
+        [this, error, summary] {
+          if (error.isEmpty()) {
+            statusBar()->showMessage(summary, 10000);
+          } else {
+            report_error(tr("Export"), error);
+          }
+          emit export_finished(error, summary);
+        },
+        Qt::QueuedConnection);
+  });
 }
 
 void MainWindow::toggle_measure(bool on) {

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <thread>
 
 #include <QElapsedTimer>
 #include <QMainWindow>
@@ -65,12 +66,16 @@ class MainWindow : public QMainWindow {
   bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
   QString last_error() const { return last_error_; }
   void seek_seconds(double t_s);  // into the log
+  // Writes the exports of what the view shows (voxels.ply, ground.glb, ground.obj, …) from the
+  // map file into `dir`, on a worker thread; export_finished() reports the outcome.
+  void export_to(const QString& dir);
 
  signals:
   void session_opened();
   void playback_finished();
   void past_shown();
   void error_reported(const QString& message);
+  void export_finished(const QString& error, const QString& summary);  // error empty on success
 
  protected:
   void closeEvent(QCloseEvent* e) override;
@@ -138,6 +143,7 @@ class MainWindow : public QMainWindow {
   std::vector<Eigen::Vector3d> measure_points_;
   std::optional<std::pair<std::int64_t, Eigen::Vector3d>> last_pose_;  // the last live batch's, for the track speed
   std::filesystem::path temp_map_;  // a log's session map, removed on close
+  std::thread export_thread_;
 };
 
 }  // namespace terrascope::ui

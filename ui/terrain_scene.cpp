@@ -29,7 +29,7 @@ namespace {
 // Ground no camera has seen: a muted slate in the view (the exports' magenta would drown the
 // picture, as most ground is seen by the LiDAR long before a camera looks at it).
 constexpr std::array<std::uint8_t, 3> kUnseenGroundRgb = {74, 82, 98};
-constexpr vtkIdType kChunkCapacity = 1 << 16;  // voxels per point actor: one batch re-uploads ≤ 1 MiB
+constexpr std::size_t kChunkCapacity = 1 << 16;  // voxels per point actor: one batch re-uploads ≤ 1 MiB
 constexpr std::array<double, 3> kGroundClassRgb = {0.62, 0.52, 0.36};
 constexpr std::array<std::uint8_t, 3> kNongroundClassRgb = {40, 170, 60};
 
@@ -57,14 +57,51 @@ struct TerrainScene::NodeActor {
   bool has_mesh = false;
 };
 
+// A fixed-size run of voxels: all of them kept here, the drawn ones (every stride-th of the
+// scene) in the VTK arrays, so that a point budget also shrinks what the GPU transforms.
 struct TerrainScene::VoxelChunk {
-  vtkSmartPointer<vtkPoints> points = vtkSmartPointer<vtkPoints>::New();
-  vtkSmartPointer<vtkUnsignedCharArray> rgb = vtkSmartPointer<vtkUnsignedCharArray>::New();
-  vtkSmartPointer<vtkUnsignedCharArray> cls = vtkSmartPointer<vtkUnsignedCharArray>::New();
-  vtkSmartPointer<vtkCellArray> verts = vtkSmartPointer<vtkCellArray>::New();
+  struct Point {
+    float x, y, z;
+    std::array<std::uint8_t, 3> rgb;
+  };
+  std::size_t first = 0;  // the scene index of its first voxel
+  std::vector<Point> all;
+  vtkSmartPointer<vtkPoints> points;
+  vtkSmartPointer<vtkUnsignedCharArray> rgb, cls;
+  vtkSmartPointer<vtkCellArray> verts;
   vtkSmartPointer<vtkPolyData> poly = vtkSmartPointer<vtkPolyData>::New();
   vtkSmartPointer<vtkPolyDataMapper> mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
   vtkSmartPointer<vtkActor> actor = vtkSmartPointer<vtkActor>::New();
+
+  void reset_drawn() {
+    points = vtkSmartPointer<vtkPoints>::New();
+    points->SetDataTypeToFloat();
+    rgb = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    rgb->SetName("rgb");
+    rgb->SetNumberOfComponents(3);
+    cls = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    cls->SetName("class");
+    cls->SetNumberOfComponents(3);
+    verts = vtkSmartPointer<vtkCellArray>::New();
+    poly->SetPoints(points);
+    poly->SetVerts(verts);
+    poly->GetPointData()->Initialize();
+    poly->GetPointData()->AddArray(rgb);
+    poly->GetPointData()->AddArray(cls);
+  }
+  void draw(const Point& p) {
+    const vtkIdType id = points->InsertNextPoint(p.x, p.y, p.z);
+    rgb->InsertNextTuple3(p.rgb[0], p.rgb[1], p.rgb[2]);
+    cls->InsertNextTuple3(kNongroundClassRgb[0], kNongroundClassRgb[1], kNongroundClassRgb[2]);
+    verts->InsertNextCell(1, &id);
+  }
+  void modified() {
+    points->Modified();
+    rgb->Modified();
+    cls->Modified();
+    verts->Modified();
+    poly->Modified();
+  }
 };
 
 TerrainScene::TerrainScene(vtkRenderer* renderer, double node_size_m) : renderer_(renderer), node_size_m_(node_size_m) {
@@ -115,6 +152,7 @@ void TerrainScene::clear() {
   nodes_.clear();
   for (auto& chunk : chunks_) renderer_->RemoveActor(chunk->actor);
   chunks_.clear();
+  stride_ = 1;
   trajectory_->SetPoints(vtkSmartPointer<vtkPoints>::New());
   trajectory_->SetLines(vtkSmartPointer<vtkCellArray>::New());
   trajectory_->Modified();
@@ -252,20 +290,41 @@ void TerrainScene::set_coloring(GroundColoring coloring) {
   }
 }
 
+void TerrainScene::set_voxels_visible(bool visible) {
+  voxels_visible_ = visible;
+  for (auto& chunk : chunks_) chunk->actor->SetVisibility(visible);
+}
+
+void TerrainScene::set_point_budget(std::size_t points) {
+  point_budget_ = points;
+  update_stride();
+}
+
+void TerrainScene::update_stride() {
+  const std::size_t stride =
+      point_budget_ == 0 || counts_.voxels <= point_budget_ ? 1 : (counts_.voxels + point_budget_ - 1) / point_budget_;
+  if (stride == stride_) return;
+  stride_ = stride;
+  counts_.voxels_drawn = 0;
+  for (auto& chunk : chunks_) {
+    chunk->reset_drawn();
+    for (std::size_t i = 0; i < chunk->all.size(); ++i) {
+      if ((chunk->first + i) % stride_ != 0) continue;
+      chunk->draw(chunk->all[i]);
+      ++counts_.voxels_drawn;
+    }
+    chunk->modified();
+  }
+}
+
 void TerrainScene::add_voxels(const std::vector<ColoredVoxel>& voxels) {
   std::size_t next = 0;
   while (next < voxels.size()) {
-    if (chunks_.empty() || chunks_.back()->points->GetNumberOfPoints() >= kChunkCapacity) {
+    if (chunks_.empty() || chunks_.back()->all.size() >= kChunkCapacity) {
       auto chunk = std::make_unique<VoxelChunk>();
-      chunk->points->SetDataTypeToFloat();
-      chunk->rgb->SetName("rgb");
-      chunk->rgb->SetNumberOfComponents(3);
-      chunk->cls->SetName("class");
-      chunk->cls->SetNumberOfComponents(3);
-      chunk->poly->SetPoints(chunk->points);
-      chunk->poly->SetVerts(chunk->verts);
-      chunk->poly->GetPointData()->AddArray(chunk->rgb);
-      chunk->poly->GetPointData()->AddArray(chunk->cls);
+      chunk->first = counts_.voxels + next;
+      chunk->all.reserve(kChunkCapacity);
+      chunk->reset_drawn();
       chunk->mapper->SetInputData(chunk->poly);
       chunk->mapper->ScalarVisibilityOn();
       chunk->mapper->SetScalarModeToUsePointFieldData();
@@ -274,27 +333,24 @@ void TerrainScene::add_voxels(const std::vector<ColoredVoxel>& voxels) {
       chunk->actor->SetMapper(chunk->mapper);
       chunk->actor->GetProperty()->SetPointSize(3.0F);
       chunk->actor->GetProperty()->LightingOff();
+      chunk->actor->SetVisibility(voxels_visible_);
       renderer_->AddActor(chunk->actor);
       chunks_.push_back(std::move(chunk));
     }
     VoxelChunk& chunk = *chunks_.back();
-    const std::size_t room = static_cast<std::size_t>(kChunkCapacity - chunk.points->GetNumberOfPoints());
-    const std::size_t end = std::min(voxels.size(), next + room);
+    const std::size_t end = std::min(voxels.size(), next + (kChunkCapacity - chunk.all.size()));
     for (; next < end; ++next) {
       const ColoredVoxel& v = voxels[next];
-      const vtkIdType id = chunk.points->InsertNextPoint(v.x_m, v.y_m, v.z_m);
-      const auto rgb = voxel_rgb(v);
-      chunk.rgb->InsertNextTuple3(rgb[0], rgb[1], rgb[2]);
-      chunk.cls->InsertNextTuple3(kNongroundClassRgb[0], kNongroundClassRgb[1], kNongroundClassRgb[2]);
-      chunk.verts->InsertNextCell(1, &id);
+      chunk.all.push_back({v.x_m, v.y_m, v.z_m, voxel_rgb(v)});
+      if ((counts_.voxels + next) % stride_ == 0) {
+        chunk.draw(chunk.all.back());
+        ++counts_.voxels_drawn;
+      }
     }
-    chunk.points->Modified();
-    chunk.rgb->Modified();
-    chunk.cls->Modified();
-    chunk.verts->Modified();
-    chunk.poly->Modified();
+    chunk.modified();
   }
   counts_.voxels += voxels.size();
+  update_stride();
 }
 
 void TerrainScene::append_trajectory(const Eigen::Vector3d& p) {

@@ -36,7 +36,8 @@ enum class CameraMode : std::uint8_t { kTop, kChase, kOrbit };
 struct SceneCounts {
   std::size_t nodes = 0;
   std::size_t textured_nodes = 0;
-  std::size_t voxels = 0;        // nonground voxels drawn
+  std::size_t voxels = 0;        // nonground voxels in the scene
+  std::size_t voxels_drawn = 0;  // of which drawn (the point budget keeps every k-th)
   std::size_t ground_voxels = 0;  // ground voxels registered (drawn as the mesh)
 };
 
@@ -53,6 +54,12 @@ class TerrainScene {
 
   void set_coloring(GroundColoring coloring);
   GroundColoring coloring() const { return coloring_; }
+  void set_voxels_visible(bool visible);
+  // At most this many voxels are drawn (0: all): beyond it every k-th is, k growing with the
+  // map. Software GL draws ~4 M points/s here (benchmark render/*).
+  void set_point_budget(std::size_t points);
+  std::size_t point_budget() const { return point_budget_; }
+  bool voxels_visible() const { return voxels_visible_; }
   void set_camera_mode(CameraMode mode);
   CameraMode camera_mode() const { return camera_mode_; }
   void set_rig(std::shared_ptr<const RigCalibration> rig) { rig_ = std::move(rig); }
@@ -72,12 +79,16 @@ class TerrainScene {
   void update_texture(NodeKey key, const std::vector<std::uint32_t>& texels);
   void apply_coloring(NodeActor& node);
   void add_voxels(const std::vector<ColoredVoxel>& voxels);
+  void update_stride();  // after the voxel count or the budget changed: rebuilds what is drawn
   void append_trajectory(const Eigen::Vector3d& p);
   void update_frusta();
 
   vtkRenderer* renderer_;
   double node_size_m_;
   GroundColoring coloring_ = GroundColoring::kTexture;
+  bool voxels_visible_ = true;
+  std::size_t point_budget_ = 0;
+  std::size_t stride_ = 1;  // every stride_-th voxel is drawn
   CameraMode camera_mode_ = CameraMode::kChase;
   std::map<NodeKey, std::unique_ptr<NodeActor>> nodes_;
   std::vector<std::unique_ptr<VoxelChunk>> chunks_;

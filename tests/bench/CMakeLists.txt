@@ -47,3 +47,15 @@ terrascope_set_warnings(terrascope_bench_store)
 add_test(NAME bench.store_smoke COMMAND terrascope_bench_store --benchmark_min_time=0.01)
 set_tests_properties(bench.store_smoke PROPERTIES PASS_REGULAR_EXPRESSION "store/terrain_at_t_3x3"
   FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+if(TERRASCOPE_BUILD_UI)
+  # Needs an X server for VTK's window (offscreen): the smoke test runs under Xvfb.
+  add_executable(terrascope_bench_render bench_render.cpp bench_main.cpp)
+  target_link_libraries(terrascope_bench_render PRIVATE terrascope_ui benchmark::benchmark)
+  terrascope_set_warnings(terrascope_bench_render)
+  add_test(NAME bench.render_smoke
+    COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_bench_render>
+            --benchmark_filter=color_mesh --benchmark_min_time=0.01)
+  set_tests_properties(bench.render_smoke PROPERTIES PASS_REGULAR_EXPRESSION "render/color_mesh"
+    FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+endif()

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <regex>
 #include <string>
@@ -195,6 +196,27 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
   EXPECT_EQ(static_cast<long>(w.shown_voxels()), totals.at(batch)) << "batch " << batch;
   EXPECT_LT(w.shown_voxels(), static_cast<std::size_t>(totals.rbegin()->second));
   EXPECT_EQ(w.telemetry()->value(QStringLiteral("Voxels")).toLong(), totals.at(batch));
+
+  // File > Export… writes what the view shows: every voxel of then in voxels.ply.
+  const fs::path exported = kOut / (tag + "-export");
+  fs::remove_all(exported);
+  bool exported_done = false;
+  QString export_error;
+  QObject::connect(&w, &MainWindow::export_finished, [&](const QString& error, const QString&) {
+    exported_done = true;
+    export_error = error;
+  });
+  w.export_to(QString::fromStdString(exported.string()));
+  ASSERT_TRUE(wait_for([&] { return exported_done; }, 120'000));
+  ASSERT_TRUE(export_error.isEmpty()) << export_error.toStdString();
+  EXPECT_TRUE(fs::exists(exported / "ground.glb"));
+  std::ifstream ply(exported / "voxels.ply", std::ios::binary);
+  std::string header_line;
+  long vertices = -1;
+  while (std::getline(ply, header_line) && header_line != "end_header") {
+    std::sscanf(header_line.c_str(), "element vertex %ld", &vertices);
+  }
+  EXPECT_EQ(vertices, totals.at(batch));
 }
 
 TEST(GuiPlayback, SimulatorRecordingPlaysToTheEndAndScrubsBack) {

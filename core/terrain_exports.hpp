@@ -12,7 +12,7 @@
 #include "core/node_texture.hpp"
 #include "core/voxel_map.hpp"
 
-namespace terrascope::cli {
+namespace terrascope {
 
 struct TerrainExport {
   std::vector<std::span<const ColoredVoxel>> nonground;
@@ -24,4 +24,4 @@ struct TerrainExport {
 
 void write_terrain_exports(const std::filesystem::path& out_dir, const TerrainExport& terrain);
 
-}  // namespace terrascope::cli
+}  // namespace terrascope

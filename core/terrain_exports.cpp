@@ -1,4 +1,4 @@
-#include "app/cli_exports.hpp"
+#include "core/terrain_exports.hpp"
 
 #include <cstdio>
 
@@ -8,7 +8,7 @@
 #include "core/terrain_ply.hpp"
 #include "core/top_view.hpp"
 
-namespace terrascope::cli {
+namespace terrascope {
 namespace fs = std::filesystem;
 
 void write_terrain_exports(const fs::path& out_dir, const TerrainExport& terrain) {
@@ -47,4 +47,4 @@ void write_terrain_exports(const fs::path& out_dir, const TerrainExport& terrain
   }
 }
 
-}  // namespace terrascope::cli
+}  // namespace terrascope
