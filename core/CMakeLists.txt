@@ -25,6 +25,7 @@ add_library(terrascope_core
   obj_export.cpp
   pcap_reader.cpp
   pcap_writer.cpp
+  velodyne_pcap_source.cpp
   terrain_exports.cpp
   playback_pacer.cpp
   ply_writer.cpp

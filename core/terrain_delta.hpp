@@ -33,6 +33,9 @@ struct TerrainDelta {
   std::vector<TextureUpdate> textures;             // textures the batch's images painted
   std::vector<CameraImage> images;                 // the batch's camera images (shared pixels)
   std::vector<NavSample> nav;                      // the navigation samples of the batch
+  // A batch without a pose (a capture without navigation) registers nothing: its sweep, in the
+  // sensor frame, is what a viewer can show (as Velodyne's own viewer does).
+  std::vector<LidarPoint> sweep;
 };
 
 }  // namespace terrascope

@@ -84,6 +84,7 @@ std::shared_ptr<TerrainDelta> make_delta(const SensorBatch& batch, const BatchRe
   for (const NodeKey key : keys) delta->meshes.push_back(terrain.mdb().build_mesh(key));
   delta->images = batch.images;
   delta->nav = batch.nav;
+  if (!r.T_world_lidar) delta->sweep = batch.lidar.points;
   return delta;
 }
 

@@ -55,7 +55,7 @@ if(TERRASCOPE_BUILD_UI)
   # run a QOpenGLWidget). Each test gets its own server.
   find_program(XVFB_RUN xvfb-run REQUIRED)
   add_executable(terrascope_gui_tests gui/test_gui_playback.cpp)
-  target_link_libraries(terrascope_gui_tests PRIVATE terrascope_ui GTest::gtest)
+  target_link_libraries(terrascope_gui_tests PRIVATE terrascope_ui GTest::gtest SQLite::SQLite3)
   set(gui_out ${CMAKE_CURRENT_BINARY_DIR}/gui_out)
   file(MAKE_DIRECTORY ${gui_out}/xdg)
   target_compile_definitions(terrascope_gui_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}"
@@ -64,7 +64,8 @@ if(TERRASCOPE_BUILD_UI)
   add_dependencies(terrascope_gui_tests terrascope-cli terrascope-sim)
   terrascope_set_warnings(terrascope_gui_tests)
   foreach(test SimulatorRecordingPlaysToTheEndAndScrubsBack KittiSamplePlaysToTheEndAndScrubsBack
-               AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays)
+               TheViewAnswersInputDuringPlaybackAt8x
+               AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays)
     add_test(NAME gui.${test}
       COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
     set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"

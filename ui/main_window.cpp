@@ -31,6 +31,7 @@
 #include "core/kitti_raw_reader.hpp"
 #include "core/map_store.hpp"
 #include "core/terrain_exports.hpp"
+#include "core/velodyne_pcap_source.hpp"
 #include "core/process_memory.hpp"
 #include "core/sim/drives.hpp"
 #include "core/sim/sim_source.hpp"
@@ -321,9 +322,20 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
     return false;
   }
   if (fi.isFile()) {
-    if (fi.suffix().compare(QStringLiteral("terrain"), Qt::CaseInsensitive) == 0) return open_map(path);
-    report_error(tr("Open log"), tr("%1: only KITTI raw drive folders, simulator recordings and map files can be "
-                                    "played so far (Velodyne pcap playback is not built yet).")
+    const QString suffix = fi.suffix().toLower();
+    if (suffix == QStringLiteral("terrain")) return open_map(path);
+    if (suffix == QStringLiteral("pcap") || suffix == QStringLiteral("pcapng")) {
+      // Indexed on the pipeline thread; a file that is no capture fails there, and what was
+      // open stays.
+      const std::filesystem::path capture = path.toStdString();
+      SourceFactory open = [capture] { return std::make_unique<VelodynePcapSource>(capture); };
+      SessionOptions so{.texture = "off", .autoplay = options.autoplay, .speed = options.speed};
+      adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so),
+            tr("Playback: %1 (Velodyne capture)").arg(fi.fileName()), fi.absoluteFilePath());
+      return true;
+    }
+    report_error(tr("Open log"), tr("%1: not a log Terrascope plays (a KITTI raw drive folder, a simulator recording, "
+                                    "a Velodyne .pcap or a .terrain map).")
                                      .arg(path));
     return false;
   }
@@ -369,6 +381,8 @@ void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& 
   // leaves what was open intact.
   PlaybackSession* s = session.release();
   s->setParent(this);
+  // Indexing a long log takes a while on the session's thread: say so meanwhile.
+  statusBar()->showMessage(tr("Opening %1…").arg(mode));
   connect(s, &PlaybackSession::opened, this, [this, s, mode, recent] {
     session_.reset(s);
     s->setParent(nullptr);
@@ -377,11 +391,13 @@ void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& 
       for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(temp_map_.string() + suffix, ec);
     }
     temp_map_ = s->info().view_only ? std::filesystem::path() : s->map_path();
+    statusBar()->clearMessage();
     mode_ = mode;
     if (!recent.isEmpty()) add_recent(recent);
     on_opened();
   });
   connect(s, &PlaybackSession::failed, this, [this, s](const QString& message) {
+    statusBar()->clearMessage();
     if (session_.get() != s) {
       s->deleteLater();  // never opened: the old session stays
     }
@@ -623,8 +639,11 @@ void MainWindow::rebuild_recent_menu() {
 }
 
 void MainWindow::open_dialog_log() {
-  const QString dir = QFileDialog::getExistingDirectory(this, tr("Open a KITTI raw drive or a simulator recording"));
-  if (!dir.isEmpty()) open_log(dir);
+  // A folder (KITTI raw drive, simulator recording) or a file (Velodyne capture, map).
+  QFileDialog dialog(this, tr("Open a log: a KITTI raw drive or simulator recording folder, or a Velodyne capture"));
+  dialog.setFileMode(QFileDialog::AnyFile);
+  dialog.setNameFilter(tr("Logs (*.pcap *.pcapng *.terrain);;All files (*)"));
+  if (dialog.exec() == QDialog::Accepted && !dialog.selectedFiles().isEmpty()) open_log(dialog.selectedFiles().front());
 }
 
 void MainWindow::open_dialog_map() {

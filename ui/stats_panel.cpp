@@ -55,6 +55,7 @@ void StatsPanel::append(Plot& plot, std::size_t series, double x, double y) {
     plot.y->setRange(0.0, plot.y_max);
   }
   plot.x->setRange(0.0, x_max_);
+  plot.x->setLabelFormat(x_max_ < 10.0 ? QStringLiteral("%.1f") : QStringLiteral("%.0f"));
 }
 
 void StatsPanel::clear() {

@@ -147,6 +147,56 @@ TerrainScene::TerrainScene(vtkRenderer* renderer, double node_size_m) : renderer
 
 TerrainScene::~TerrainScene() = default;
 
+void TerrainScene::show_sweep(const std::vector<LidarPoint>& points) {
+  if (!sweep_) {
+    sweep_ = vtkSmartPointer<vtkPolyData>::New();
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputData(sweep_);
+    mapper->SetScalarModeToUsePointFieldData();
+    mapper->SelectColorArray("rgb");
+    mapper->SetColorModeToDirectScalars();
+    mapper->ScalarVisibilityOn();
+    sweep_actor_ = vtkSmartPointer<vtkActor>::New();
+    sweep_actor_->SetMapper(mapper);
+    sweep_actor_->GetProperty()->SetPointSize(2.0F);
+    sweep_actor_->GetProperty()->LightingOff();
+    renderer_->AddActor(sweep_actor_);
+  }
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  pts->SetDataTypeToFloat();
+  auto rgb = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  rgb->SetName("rgb");
+  rgb->SetNumberOfComponents(3);
+  auto verts = vtkSmartPointer<vtkCellArray>::New();
+  for (const LidarPoint& p : points) {
+    const vtkIdType id = pts->InsertNextPoint(p.x_m, p.y_m, p.z_m);
+    // Reflectance (the byte / 255) on a blue → green → yellow → red scale.
+    const float r = std::clamp(p.intensity, 0.0F, 1.0F);
+    const float red = std::clamp(2.0F * r - 0.5F, 0.0F, 1.0F);
+    const float green = r < 0.75F ? std::min(1.0F, 2.0F * r) : 4.0F * (1.0F - r);
+    const float blue = std::clamp(1.0F - 2.0F * r, 0.0F, 1.0F);
+    rgb->InsertNextTuple3(255.0F * red, 255.0F * green, 55.0F + 200.0F * blue);
+    verts->InsertNextCell(1, &id);
+  }
+  sweep_->SetPoints(pts);
+  sweep_->SetVerts(verts);
+  sweep_->GetPointData()->Initialize();
+  sweep_->GetPointData()->AddArray(rgb);
+  sweep_->Modified();
+  sweep_actor_->SetVisibility(!points.empty());
+  counts_.sweep_points = points.size();
+  if (!points.empty() && !sweep_framed_) {
+    // The sensor at the origin, seen from behind and above (x forward, z up), as a
+    // Velodyne viewer opens.
+    sweep_framed_ = true;
+    vtkCamera* camera = renderer_->GetActiveCamera();
+    camera->SetFocalPoint(8.0, 0.0, 0.0);
+    camera->SetPosition(-32.0, 0.0, 30.0);
+    camera->SetViewUp(0.0, 0.0, 1.0);
+    renderer_->ResetCameraClippingRange();
+  }
+}
+
 void TerrainScene::clear() {
   for (auto& [key, node] : nodes_) renderer_->RemoveActor(node->actor);
   nodes_.clear();
@@ -157,6 +207,8 @@ void TerrainScene::clear() {
   trajectory_->SetLines(vtkSmartPointer<vtkCellArray>::New());
   trajectory_->Modified();
   counts_ = {};
+  if (sweep_) show_sweep({});
+  sweep_framed_ = false;
   min_z_ = 1e9F;
   max_z_ = -1e9F;
 }
@@ -372,6 +424,7 @@ void TerrainScene::apply(const TerrainDelta& delta) {
   }
   add_voxels(delta.nonground);
   counts_.ground_voxels += delta.ground_voxels;
+  if (!delta.sweep.empty() || sweep_) show_sweep(delta.sweep);
   if (delta.T_world_lidar) {
     append_trajectory(delta.T_world_lidar->translation());
     set_robot(*delta.T_world_lidar);

@@ -39,6 +39,7 @@ struct SceneCounts {
   std::size_t voxels = 0;        // nonground voxels in the scene
   std::size_t voxels_drawn = 0;  // of which drawn (the point budget keeps every k-th)
   std::size_t ground_voxels = 0;  // ground voxels registered (drawn as the mesh)
+  std::size_t sweep_points = 0;   // points of the sensor-frame sweep shown (a batch without pose)
 };
 
 class TerrainScene {
@@ -79,6 +80,7 @@ class TerrainScene {
   void update_texture(NodeKey key, const std::vector<std::uint32_t>& texels);
   void apply_coloring(NodeActor& node);
   void add_voxels(const std::vector<ColoredVoxel>& voxels);
+  void show_sweep(const std::vector<LidarPoint>& points);  // sensor frame; empty hides it
   void update_stride();  // after the voxel count or the budget changed: rebuilds what is drawn
   void append_trajectory(const Eigen::Vector3d& p);
   void update_frusta();
@@ -97,6 +99,9 @@ class TerrainScene {
   vtkSmartPointer<vtkActor> robot_actor_;
   vtkSmartPointer<vtkPolyData> frusta_;
   vtkSmartPointer<vtkActor> frusta_actor_;
+  vtkSmartPointer<vtkPolyData> sweep_;
+  vtkSmartPointer<vtkActor> sweep_actor_;
+  bool sweep_framed_ = false;  // the camera was fitted to the first sweep
   std::shared_ptr<const RigCalibration> rig_;
   std::optional<Eigen::Isometry3d> robot_;
   SceneCounts counts_;

@@ -90,6 +90,7 @@ void VtkViewWidget::initializeGL() {
   window_->OpenGLInitContext();
   const qreal dpr = devicePixelRatioF();
   window_->SetSize(static_cast<int>(width() * dpr), static_cast<int>(height() * dpr));
+  interactor_->Initialize();  // enables it: the style handles events from now on
 }
 
 void VtkViewWidget::resizeGL(int w, int h) {

@@ -5,6 +5,7 @@
 // Pixel classes come from the class colouring, whose colours are known: ground brown (lit, so
 // its brightness varies but not its hue) and nonground voxels pure green (unlit).
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <QApplication>
 #include <QElapsedTimer>
@@ -21,8 +23,12 @@
 #include <QImage>
 #include <QStandardPaths>
 #include <QTimer>
+#include <QWheelEvent>
 
 #include "core/kitti_raw_reader.hpp"
+#include "core/map_store.hpp"
+#include "core/velodyne_pcap_source.hpp"
+#include "ui/terrain_scene.hpp"
 #include "ui/camera_panel.hpp"
 #include "ui/main_window.hpp"
 #include "ui/telemetry_panel.hpp"
@@ -233,6 +239,88 @@ TEST(GuiPlayback, KittiSamplePlaysToTheEndAndScrubsBack) {
   play_check_and_scrub(kKitti, "kitti", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3});
 }
 
+// While a recording plays at 8×, wheel events (zoom) reach the view every 250 ms: every one is
+// answered by a frame. Prints the input-to-frame latency and the render time per frame (what
+// the README reports; no timed assert).
+TEST(GuiPlayback, TheViewAnswersInputDuringPlaybackAt8x) {
+  const fs::path log = kOut / "sim-recording-input";
+  fs::remove_all(log);
+  const std::string cmd =
+      std::string(TERRASCOPE_SIM) + " record --seconds 4 --out '" + log.string() + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  MainWindow w;
+  w.quiet_errors = true;
+  w.resize(1280, 800);
+  w.show();
+  ASSERT_TRUE(w.open_log(QString::fromStdString(log.string()), {.texture = "cpu", .speed = 8.0, .autoplay = true}));
+  bool finished = false;
+  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  std::vector<double> latencies_ms, frames_ms;
+  QElapsedTimer clock;
+  clock.start();
+  std::optional<qint64> sent_at;
+  QObject::connect(w.view(), &VtkViewWidget::rendered, [&](double ms) {
+    frames_ms.push_back(ms);
+    if (sent_at) {
+      latencies_ms.push_back(static_cast<double>(clock.elapsed() - *sent_at));
+      sent_at.reset();
+    }
+  });
+  qint64 next_input = 500;
+  std::size_t inputs = 0;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        if (!sent_at && clock.elapsed() >= next_input && !finished) {
+          const QPointF centre(w.view()->width() / 2.0, w.view()->height() / 2.0);
+          QWheelEvent wheel(centre, w.view()->mapToGlobal(centre), QPoint(), QPoint(0, (inputs % 2) != 0U ? 120 : -120),
+                            Qt::NoButton, Qt::NoModifier, Qt::NoScrollPhase, false);
+          sent_at = clock.elapsed();
+          QApplication::sendEvent(w.view(), &wheel);
+          ++inputs;
+          next_input = clock.elapsed() + 250;
+        }
+        return finished && !sent_at;
+      },
+      600'000));
+  ASSERT_GE(inputs, 3U);
+  EXPECT_EQ(latencies_ms.size(), inputs);  // every input got its frame
+  std::sort(latencies_ms.begin(), latencies_ms.end());
+  std::sort(frames_ms.begin(), frames_ms.end());
+  std::printf("input to frame during 8x playback: %zu inputs, median %.0f ms, max %.0f ms; render median %.0f ms, "
+              "p90 %.0f ms over %zu frames\n",
+              latencies_ms.size(), latencies_ms[latencies_ms.size() / 2], latencies_ms.back(),
+              frames_ms[frames_ms.size() / 2], frames_ms[frames_ms.size() * 9 / 10], frames_ms.size());
+}
+
+// A Velodyne capture without navigation plays as sensor-frame sweeps: the view shows each
+// sweep's points, the camera dock and telemetry say what the log lacks.
+TEST(GuiPlayback, AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps) {
+  const fs::path capture = fs::path(TERRASCOPE_DATA_DIR) / "velodyne-pcap-mrpt/sample_velodyne_hdl32.pcap";
+  if (!fs::exists(capture)) GTEST_SKIP() << "Velodyne capture not found at " << capture << " (../shared/data is absent)";
+  MainWindow w;
+  w.quiet_errors = true;
+  w.resize(1280, 800);
+  w.show();
+  ASSERT_TRUE(w.open_log(QString::fromStdString(capture.string()), {.texture = "off", .speed = 8.0, .autoplay = true}));
+  bool finished = false;
+  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 120'000));
+  ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
+  wait_for([] { return false; }, 300);
+  VelodynePcapSource source(capture);
+  EXPECT_EQ(w.scene()->counts().sweep_points, source.read(source.size() - 1).lidar.points.size());
+  EXPECT_EQ(w.shown_voxels(), 0U);  // no pose: nothing registered
+  EXPECT_EQ(w.cameras()->message(), QStringLiteral("This log has no cameras"));
+  EXPECT_EQ(w.telemetry()->value(QStringLiteral("Lat / lon")), QStringLiteral("no navigation data"));
+  const QImage view = w.view()->grabFramebuffer();
+  w.grab().save(QString::fromStdString((kOut / "pcap-end.png").string()));
+  double lit = 0;  // sweep points: anything but the blue-grey background
+  for (int y = 0; y < view.height(); ++y) {
+    for (int x = 0; x < view.width(); ++x) lit += is_background(view.pixel(x, y)) ? 0.0 : 1.0;
+  }
+  EXPECT_GT(lit / (view.width() * view.height()), 0.01);
+}
+
 TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   MainWindow w;
   w.quiet_errors = true;
@@ -241,9 +329,27 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   fs::create_directories(empty);
   EXPECT_FALSE(w.open_log(QString::fromStdString(empty.string())));
   EXPECT_NE(w.last_error().indexOf(QStringLiteral("is not a log")), -1) << w.last_error().toStdString();
+  // A file named like a capture fails on the pipeline thread, where it is indexed.
   const fs::path junk = kOut / "junk.pcap";
   { std::FILE* f = std::fopen(junk.c_str(), "wb"); std::fputs("not a capture", f); std::fclose(f); }
-  EXPECT_FALSE(w.open_log(QString::fromStdString(junk.string())));
+  w.quiet_errors = true;
+  const QString before = w.last_error();
+  EXPECT_TRUE(w.open_log(QString::fromStdString(junk.string())));
+  ASSERT_TRUE(wait_for([&] { return w.last_error() != before; }, 30'000));
+  EXPECT_NE(w.last_error().indexOf(QStringLiteral("junk.pcap")), -1) << w.last_error().toStdString();
+  // A map from a future schema version: refused with the reason.
+  const fs::path future = kOut / "future.terrain";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(future.string() + suffix);
+  { MapStore(future, MapOpen::kWrite).begin_session("gui test"); }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(future.c_str(), &db), SQLITE_OK);
+    sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  EXPECT_TRUE(w.open_log(QString::fromStdString(future.string())));
+  ASSERT_TRUE(wait_for([&] { return w.last_error().contains(QStringLiteral("newer than this Terrascope reads")); }, 30'000))
+      << w.last_error().toStdString();
   EXPECT_EQ(w.session(), nullptr);  // nothing was open, nothing is
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <set>
 #include <string>
@@ -18,6 +19,7 @@
 #include "core/pcap_writer.hpp"
 #include "core/velodyne_decoder.hpp"
 #include "core/velodyne_packet.hpp"
+#include "core/velodyne_pcap_source.hpp"
 #include "test_data.hpp"
 
 namespace terrascope {
@@ -214,6 +216,88 @@ TEST(VelodyneRealCaptures, RewrittenCaptureReadsBackIdentically) {
   EXPECT_EQ(n, 350u);
   EXPECT_EQ(rewritten.diagnostics().total(), 0u);
   std::filesystem::remove(copy);
+}
+
+}  // namespace
+}  // namespace terrascope
+
+namespace terrascope {
+namespace {
+
+// The HDL-32E capture as a log: one batch per sweep, the sweeps the decoder makes of the whole
+// capture (the counts the Python walk gave, above), in order and out of order; no navigation.
+TEST(VelodynePcapSource, TheHdl32eCapturePlaysAsItsFourSweepsInAnyOrder) {
+  TERRASCOPE_REQUIRE_VELODYNE_PCAP(dir);
+  VelodynePcapSource source(dir / "sample_velodyne_hdl32.pcap");
+  ASSERT_EQ(source.size(), 4U);
+  EXPECT_FALSE(source.has_navigation());
+  EXPECT_TRUE(source.rig()->cameras.empty());
+  const DecodedCapture c = decode_capture(dir / "sample_velodyne_hdl32.pcap");
+  std::size_t returns = 0;
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    const SensorBatch b = source.read(i);
+    EXPECT_EQ(b.index, i);
+    EXPECT_EQ(b.stamp_ns, c.sweeps[i].stamp_ns);
+    EXPECT_EQ(source.stamp_ns(i), b.stamp_ns);
+    ASSERT_EQ(b.lidar.points.size(), c.sweeps[i].points.size()) << i;
+    EXPECT_EQ(b.lidar.firings.size(), c.sweeps[i].firings.size());
+    EXPECT_TRUE(b.nav.empty());
+    returns += b.lidar.points.size();
+  }
+  EXPECT_EQ(returns, 146'705U);
+  for (const std::size_t i : {2U, 1U, 3U, 0U, 1U}) {  // scrubbing: jumps back and forth
+    const SensorBatch b = source.read(i);
+    ASSERT_EQ(b.lidar.points.size(), c.sweeps[i].points.size()) << i;
+    EXPECT_EQ(b.lidar.points.back().x_m, c.sweeps[i].points.back().x_m);
+    EXPECT_EQ(b.lidar.firings.back().stamp_ns, c.sweeps[i].firings.back().stamp_ns);
+  }
+  EXPECT_EQ(source.read(1).lidar.points.size(), 57'734U);
+  EXPECT_EQ(source.read(2).lidar.points.size(), 57'882U);
+}
+
+// The VLP-16 capture's position packets give every sweep the fix of its $GPRMC: position, no
+// altitude, and (standing still at 0.034 kn) no course: the heading stays 0.
+TEST(VelodynePcapSource, TheVlp16CapturesFixesBecomeNavigationSamples) {
+  TERRASCOPE_REQUIRE_VELODYNE_PCAP(dir);
+  VelodynePcapSource source(dir / "sample_velodyne_vlp16_gps.pcap");
+  ASSERT_EQ(source.size(), 5U);
+  EXPECT_TRUE(source.has_navigation());
+  EXPECT_EQ(source.model(), VelodyneModel::kVlp16);
+  const SensorBatch b = source.read(2);
+  EXPECT_EQ(b.lidar.points.size(), 18'554U);
+  ASSERT_FALSE(b.nav.empty());
+  for (const NavSample& n : b.nav) {
+    EXPECT_NEAR(n.lat_deg, 36.829130930, 1e-9);
+    EXPECT_NEAR(n.lon_deg, -2.407571547, 1e-9);
+    EXPECT_EQ(n.alt_m, 0.0);
+    EXPECT_EQ(n.yaw_rad, 0.0);
+  }
+  for (std::size_t k = 1; k < b.nav.size(); ++k) EXPECT_GT(b.nav[k].stamp_ns, b.nav[k - 1].stamp_ns);
+}
+
+TEST(VelodynePcapSource, AFileThatIsNoCaptureOrHoldsNoSweepIsAClearError) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  const std::filesystem::path text = dir / "terrascope_not_a_capture.pcap";
+  { std::ofstream(text) << "not a capture\n"; }
+  EXPECT_THROW({ VelodynePcapSource s(text); }, IoError);
+  const std::filesystem::path empty = dir / "terrascope_positions_only.pcap";
+  {
+    PcapWriter writer(empty);
+    RmcFix fix;
+    fix.utc_ns = 1'453'364'282'000'000'000;
+    fix.valid = true;
+    fix.lat_deg = 36.8;
+    fix.lon_deg = -2.4;
+    const auto payload = encode_position_packet(fix, 1'000'000);
+    writer.write_udp(fix.utc_ns, velodyne::kPositionPort, velodyne::kPositionPort, payload);
+    writer.close();
+  }
+  try {
+    VelodynePcapSource s(empty);
+    ADD_FAILURE() << "a capture without data packets was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no Velodyne sweep"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

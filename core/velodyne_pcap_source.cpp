@@ -1,0 +1,120 @@
+#include "core/velodyne_pcap_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/pcap_reader.hpp"
+#include "core/velodyne_packet.hpp"
+
+namespace terrascope {
+namespace {
+
+// The navigation sample of a valid fix; yaw follows OXTS (0 = east, counter-clockwise).
+NavSample nav_of(const RmcFix& fix, std::int64_t stamp_ns, double yaw_rad) {
+  NavSample n;
+  n.stamp_ns = stamp_ns;
+  n.lat_deg = fix.lat_deg;
+  n.lon_deg = fix.lon_deg;
+  n.yaw_rad = yaw_rad;
+  if (std::isfinite(fix.speed_mps) && std::isfinite(fix.course_deg)) {
+    const double course = fix.course_deg * std::numbers::pi / 180.0;
+    n.vel_north_mps = fix.speed_mps * std::cos(course);
+    n.vel_east_mps = fix.speed_mps * std::sin(course);
+  }
+  n.position_mode = 1;  // a GPS fix (RMC says no more)
+  return n;
+}
+
+}  // namespace
+
+VelodynePcapSource::VelodynePcapSource(const std::filesystem::path& path, PcapSourceOptions options)
+    : path_(path), options_(options), rig_(std::make_shared<RigCalibration>()) {
+  PcapReader reader(path);
+  VelodyneDecoder decoder(options_.decoder);
+  std::size_t packet = 0;
+  double yaw = 0.0;
+  auto add_sweep = [&](const LidarSweep& s, std::size_t start) {
+    if (!s.firings.empty()) sweeps_.push_back({s.firings.front().stamp_ns, start});
+  };
+  std::size_t current_start = 0;
+  while (const std::optional<UdpDatagram> d = reader.next()) {
+    if (d->dst_port == velodyne::kPositionPort) {
+      const auto p = decode_position_packet(d->payload, diagnostics_, path.string() + ": frame " + std::to_string(d->frame));
+      if (!p || !p->fix || !p->fix->valid || !std::isfinite(p->fix->lat_deg) || !std::isfinite(p->fix->lon_deg)) continue;
+      if (std::isfinite(p->fix->speed_mps) && p->fix->speed_mps >= options_.min_course_speed_mps &&
+          std::isfinite(p->fix->course_deg)) {
+        yaw = (90.0 - p->fix->course_deg) * std::numbers::pi / 180.0;
+      }
+      const std::int64_t t = velodyne_packet_time_ns(p->timestamp_us, d->capture_ns);
+      if (nav_.empty() || t > nav_.back().stamp_ns) nav_.push_back(nav_of(*p->fix, t, yaw));
+      continue;
+    }
+    for (const LidarSweep& s : decoder.push(d->payload, d->capture_ns, "frame " + std::to_string(d->frame))) {
+      add_sweep(s, current_start);
+      // The next sweep began in this packet: decoding it again starts one packet earlier, so
+      // the decoder sees the azimuth wrap wherever in the packet it falls.
+      current_start = packet > 0 ? packet - 1 : 0;
+    }
+    ++packet;
+  }
+  if (const std::optional<LidarSweep> last = decoder.flush()) add_sweep(*last, current_start);
+  model_ = decoder.model();
+  diagnostics_.merge(decoder.diagnostics());
+  if (sweeps_.empty()) throw Error(path.string() + ": no Velodyne sweep in the capture (no data packets on port 2368)");
+}
+
+SensorBatch VelodynePcapSource::read(std::size_t i) {
+  const Sweep& want = sweeps_.at(i);
+  // In order (playback), decoding goes on where the last read stopped; a jump restarts it at
+  // the packet before the sweep.
+  if (!reader_ || i != next_) {
+    reader_ = std::make_unique<PcapReader>(path_);
+    decoder_ = std::make_unique<VelodyneDecoder>(options_.decoder);
+    packet_ = 0;
+    pending_.clear();
+    ended_ = false;
+  }
+  std::optional<LidarSweep> found;
+  auto take = [&](std::vector<LidarSweep> sweeps) {
+    for (LidarSweep& s : sweeps) {
+      if (s.firings.empty() || s.firings.front().stamp_ns < want.stamp_ns) continue;  // an earlier one's tail
+      if (!found && s.firings.front().stamp_ns == want.stamp_ns) {
+        found = std::move(s);
+      } else {
+        pending_.push_back(std::move(s));
+      }
+    }
+  };
+  take(std::exchange(pending_, {}));
+  while (!found && !ended_) {
+    const std::optional<UdpDatagram> d = reader_->next();
+    if (!d) {
+      ended_ = true;
+      if (std::optional<LidarSweep> last = decoder_->flush()) take({std::move(*last)});
+      break;
+    }
+    if (d->dst_port != velodyne::kDataPort) continue;
+    if (packet_++ < want.start_packet) continue;
+    take(decoder_->push(d->payload, d->capture_ns));
+  }
+  if (!found) {
+    reader_.reset();
+    throw IoError(path_.string() + ": sweep " + std::to_string(i) + " is no longer where the index put it");
+  }
+  next_ = i + 1;
+  SensorBatch batch;
+  batch.index = i;
+  batch.stamp_ns = want.stamp_ns;
+  batch.lidar = std::move(*found);
+  batch.rig = rig_;
+  // The fixes around the sweep (a second either side: fixes come at 1 Hz or faster).
+  const std::int64_t begin = batch.lidar.firings.front().stamp_ns - 1'000'000'000;
+  const std::int64_t end = batch.lidar.firings.back().stamp_ns + 1'000'000'000;
+  for (const NavSample& n : nav_) {
+    if (n.stamp_ns >= begin && n.stamp_ns <= end) batch.nav.push_back(n);
+  }
+  return batch;
+}
+
+}  // namespace terrascope
