@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
   app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
   app.add_option("--screenshot", screenshot, "Play to the end, save the window to this PNG and quit");
   app.add_option("--seek", seek_s, "With --screenshot: scrub back to this many seconds into the log first");
+  std::string camera, coloring;
+  app.add_option("--camera", camera, "View: chase, top or orbit")->check(CLI::IsMember({"chase", "top", "orbit"}));
+  app.add_option("--coloring", coloring, "Ground: texture, colormesh, height or class")
+      ->check(CLI::IsMember({"texture", "colormesh", "height", "class"}));
   CLI11_PARSE(app, argc, argv);
 
   terrascope::ui::VtkViewWidget::set_default_surface_format();
@@ -46,6 +50,18 @@ int main(int argc, char** argv) {
   QApplication::setApplicationName(QStringLiteral("terrascope"));
   terrascope::ui::MainWindow window;
   window.quiet_errors = !screenshot.empty();
+  if (!camera.empty()) {
+    window.scene()->set_camera_mode(camera == "top"     ? terrascope::ui::CameraMode::kTop
+                                    : camera == "orbit" ? terrascope::ui::CameraMode::kOrbit
+                                                        : terrascope::ui::CameraMode::kChase);
+  }
+  if (!coloring.empty()) {
+    using terrascope::ui::GroundColoring;
+    window.scene()->set_coloring(coloring == "colormesh" ? GroundColoring::kColorMesh
+                                 : coloring == "height"  ? GroundColoring::kHeight
+                                 : coloring == "class"   ? GroundColoring::kClass
+                                                         : GroundColoring::kTexture);
+  }
   window.show();
 
   const terrascope::ui::OpenOptions options{.texture = texture, .speed = speed, .autoplay = true};

@@ -710,6 +710,13 @@ void MainWindow::export_to(const QString& dir) {
   });
 }
 
+void MainWindow::set_measuring(bool on) { measure_->setChecked(on); }
+
+std::optional<Eigen::Vector3d> MainWindow::measured() const {
+  if (measure_points_.size() != 2) return std::nullopt;
+  return measure_points_[1] - measure_points_[0];
+}
+
 void MainWindow::toggle_measure(bool on) {
   view_->set_click_capture(on);
   measure_points_.clear();

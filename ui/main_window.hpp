@@ -66,6 +66,9 @@ class MainWindow : public QMainWindow {
   bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
   QString last_error() const { return last_error_; }
   void seek_seconds(double t_s);  // into the log
+  void set_measuring(bool on);     // Tools > Measure distance
+  // The last measurement: second point − first (world ENU metres), once two points are picked.
+  std::optional<Eigen::Vector3d> measured() const;
   // Writes the exports of what the view shows (voxels.ply, ground.glb, ground.obj, …) from the
   // map file into `dir`, on a worker thread; export_finished() reports the outcome.
   void export_to(const QString& dir);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,7 @@
 #include <QImage>
 #include <QStandardPaths>
 #include <QTimer>
+#include <QMouseEvent>
 #include <QWheelEvent>
 
 #include "core/kitti_raw_reader.hpp"
@@ -140,6 +142,7 @@ std::map<long, long> cli_running_totals(const fs::path& log, const std::string& 
 
 struct Expectations {
   double min_ground = 0.0, min_voxels = 0.0, min_textured = 0.0;
+  double lidar_height_m = 0.0;  // above the ground, for the distance tool's check (0: skip it)
 };
 
 void play_check_and_scrub(const fs::path& log, const std::string& tag, const Expectations& expect) {
@@ -184,6 +187,30 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
   EXPECT_NEAR(lon, last.nav.back().lon_deg, 1e-7);
   EXPECT_EQ(w.shown_batch(), static_cast<std::int64_t>(reader.size() - 1));
 
+  // The distance tool in the top view (camera 70 m above the LiDAR, VTK's 30° view angle):
+  // two clicks 200 px apart across the view are 200 px × 2 · (70 m + the LiDAR's height over
+  // the ground) · tan 15° / view height apart on the ground, give or take the ground's relief.
+  if (expect.lidar_height_m > 0.0) {
+    w.scene()->set_camera_mode(CameraMode::kTop);
+    w.set_measuring(true);
+    wait_for([] { return false; }, 300);
+    const QPointF centre(w.view()->width() / 2.0, w.view()->height() / 2.0);
+    for (const double dx : {-100.0, 100.0}) {
+      const QPointF at = centre + QPointF(dx, 0.0);
+      QMouseEvent press(QEvent::MouseButtonPress, at, w.view()->mapToGlobal(at), Qt::LeftButton, Qt::LeftButton,
+                        Qt::NoModifier);
+      QApplication::sendEvent(w.view(), &press);
+    }
+    ASSERT_TRUE(w.measured().has_value());
+    const double expected = 200.0 * 2.0 * (70.0 + expect.lidar_height_m) * std::tan(15.0 * std::numbers::pi / 180.0) /
+                            w.view()->height();
+    std::printf("%s: measured %.2f m across 200 px of the top view (camera geometry: %.2f m)\n", tag.c_str(),
+                w.measured()->head<2>().norm(), expected);
+    EXPECT_NEAR(w.measured()->head<2>().norm(), expected, 0.1 * expected);
+    w.set_measuring(false);
+    w.scene()->set_camera_mode(CameraMode::kChase);
+  }
+
   // Scrub back to the middle: the view shows the terrain of then, with the CLI's count.
   const std::map<long, long> totals = cli_running_totals(log, tag);
   ASSERT_EQ(totals.size(), reader.size());
@@ -223,6 +250,22 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
     std::sscanf(header_line.c_str(), "element vertex %ld", &vertices);
   }
   EXPECT_EQ(vertices, totals.at(batch));
+
+  // The CLI's map of the same log, opened alone (view only): the whole map, then the middle.
+  MainWindow viewer;
+  viewer.quiet_errors = true;
+  viewer.show();
+  bool shown = false;
+  QObject::connect(&viewer, &MainWindow::past_shown, [&] { shown = true; });
+  ASSERT_TRUE(viewer.open_map(QString::fromStdString((kOut / (tag + "-cli.terrain")).string())));
+  ASSERT_TRUE(wait_for([&] { return shown || !viewer.last_error().isEmpty(); }, 120'000));
+  ASSERT_TRUE(viewer.last_error().isEmpty()) << viewer.last_error().toStdString();
+  EXPECT_EQ(static_cast<long>(viewer.shown_voxels()), totals.rbegin()->second);
+  EXPECT_EQ(viewer.cameras()->message(), QStringLiteral("A map file opened alone has no camera images"));
+  shown = false;
+  viewer.seek_seconds(middle_s);
+  ASSERT_TRUE(wait_for([&] { return shown; }, 120'000));
+  EXPECT_EQ(static_cast<long>(viewer.shown_voxels()), totals.at(batch));
 }
 
 TEST(GuiPlayback, SimulatorRecordingPlaysToTheEndAndScrubsBack) {
@@ -231,7 +274,7 @@ TEST(GuiPlayback, SimulatorRecordingPlaysToTheEndAndScrubsBack) {
   const std::string cmd =
       std::string(TERRASCOPE_SIM) + " record --seconds 6 --out '" + log.string() + "' > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  play_check_and_scrub(log, "sim", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3});
+  play_check_and_scrub(log, "sim", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3, .lidar_height_m = 1.9});
 }
 
 TEST(GuiPlayback, KittiSamplePlaysToTheEndAndScrubsBack) {
