@@ -145,14 +145,27 @@ struct Expectations {
   double lidar_height_m = 0.0;  // above the ground, for the distance tool's check (0: skip it)
 };
 
-void play_check_and_scrub(const fs::path& log, const std::string& tag, const Expectations& expect) {
-  MainWindow w;
+// Shows the window and plays `log` at 8×; `finished` turns true at the end of playback.
+void open_at_8x(MainWindow& w, const fs::path& log, const std::string& texture, bool& finished) {
   w.quiet_errors = true;
   w.resize(1280, 800);
   w.show();
-  ASSERT_TRUE(w.open_log(QString::fromStdString(log.string()), {.texture = "cpu", .speed = 8.0, .autoplay = true}));
+  ASSERT_TRUE(w.open_log(QString::fromStdString(log.string()), {.texture = texture, .speed = 8.0, .autoplay = true}));
+  QObject::connect(&w, &MainWindow::playback_finished, [&finished] { finished = true; });
+}
+
+// `seconds` of the simulator's default drive, recorded by terrascope-sim into `log`.
+void record_sim(const fs::path& log, double seconds) {
+  fs::remove_all(log);
+  const std::string cmd = std::string(TERRASCOPE_SIM) + " record --seconds " + std::to_string(seconds) + " --out '" +
+                          log.string() + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+void play_check_and_scrub(const fs::path& log, const std::string& tag, const Expectations& expect) {
+  MainWindow w;
   bool finished = false;
-  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "cpu", finished));
   ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 600'000)) << "playback did not end";
   ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
   wait_for([] { return false; }, 300);  // the last frame
@@ -270,10 +283,7 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
 
 TEST(GuiPlayback, SimulatorRecordingPlaysToTheEndAndScrubsBack) {
   const fs::path log = kOut / "sim-recording";
-  fs::remove_all(log);
-  const std::string cmd =
-      std::string(TERRASCOPE_SIM) + " record --seconds 6 --out '" + log.string() + "' > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  ASSERT_NO_FATAL_FAILURE(record_sim(log, 6));
   play_check_and_scrub(log, "sim", {.min_ground = 0.25, .min_voxels = 0.005, .min_textured = 0.3, .lidar_height_m = 1.9});
 }
 
@@ -287,17 +297,10 @@ TEST(GuiPlayback, KittiSamplePlaysToTheEndAndScrubsBack) {
 // the README reports; no timed assert).
 TEST(GuiPlayback, TheViewAnswersInputDuringPlaybackAt8x) {
   const fs::path log = kOut / "sim-recording-input";
-  fs::remove_all(log);
-  const std::string cmd =
-      std::string(TERRASCOPE_SIM) + " record --seconds 4 --out '" + log.string() + "' > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  ASSERT_NO_FATAL_FAILURE(record_sim(log, 4));
   MainWindow w;
-  w.quiet_errors = true;
-  w.resize(1280, 800);
-  w.show();
-  ASSERT_TRUE(w.open_log(QString::fromStdString(log.string()), {.texture = "cpu", .speed = 8.0, .autoplay = true}));
   bool finished = false;
-  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "cpu", finished));
   std::vector<double> latencies_ms, frames_ms;
   QElapsedTimer clock;
   clock.start();
@@ -341,12 +344,8 @@ TEST(GuiPlayback, AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps) {
   const fs::path capture = fs::path(TERRASCOPE_DATA_DIR) / "velodyne-pcap-mrpt/sample_velodyne_hdl32.pcap";
   if (!fs::exists(capture)) GTEST_SKIP() << "Velodyne capture not found at " << capture << " (../shared/data is absent)";
   MainWindow w;
-  w.quiet_errors = true;
-  w.resize(1280, 800);
-  w.show();
-  ASSERT_TRUE(w.open_log(QString::fromStdString(capture.string()), {.texture = "off", .speed = 8.0, .autoplay = true}));
   bool finished = false;
-  QObject::connect(&w, &MainWindow::playback_finished, [&] { finished = true; });
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, capture, "off", finished));
   ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 120'000));
   ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
   wait_for([] { return false; }, 300);
