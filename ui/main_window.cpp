@@ -89,6 +89,9 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   scene_->set_coloring(static_cast<GroundColoring>(settings.value(QStringLiteral("view/coloring"), 0).toInt()));
   scene_->set_camera_mode(static_cast<CameraMode>(settings.value(QStringLiteral("view/camera"), 1).toInt()));
 
+  past_timer_ = new QTimer(this);
+  past_timer_->setInterval(50);
+  connect(past_timer_, &QTimer::timeout, this, &MainWindow::past_tick);
   status_timer_ = new QTimer(this);
   connect(status_timer_, &QTimer::timeout, this, &MainWindow::update_status);
   status_timer_->start(500);
@@ -131,12 +134,13 @@ void MainWindow::build_transport() {
   play_->setShortcut(Qt::Key_Space);
   play_->setToolTip(tr("Play / pause (Space)"));
   connect(play_, &QAction::triggered, this, [this] {
-    if (session_) set_playing(!session_->playing());
+    if (session_) set_playing(!playing());
   });
   step_ = bar->addAction(tr("Step"));
   step_->setShortcut(Qt::Key_Period);
   step_->setToolTip(tr("One batch forward (.)"));
   connect(step_, &QAction::triggered, this, [this] {
+    stop_past_playback();
     if (session_ && !session_->info().view_only) {
       if (session_->viewing_past()) {
         rebasing_ = true;
@@ -171,6 +175,7 @@ void MainWindow::build_transport() {
   live_->setShortcut(Qt::Key_End);
   live_->setToolTip(tr("Back to the newest processed batch (End)"));
   connect(live_, &QAction::triggered, this, [this] {
+    stop_past_playback();
     if (session_ && session_->viewing_past() && !session_->info().view_only) {
       rebasing_ = true;
       held_.clear();
@@ -418,6 +423,8 @@ void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& 
 }
 
 void MainWindow::on_opened() {
+  stop_past_playback();
+  query_pending_ = false;
   const SessionInfo& info = session_->info();
   scene_->clear();
   scene_->set_rig(info.rig);
@@ -438,10 +445,7 @@ void MainWindow::on_opened() {
   } else {
     cameras_->show_message(info.view_only ? tr("A map file opened alone has no camera images") : tr("This log has no cameras"));
   }
-  speed_->setCurrentIndex(static_cast<int>(std::distance(
-      kSpeeds.begin(), std::min_element(kSpeeds.begin(), kSpeeds.end(), [this](double a, double b) {
-        return std::abs(a - session_->speed()) < std::abs(b - session_->speed());
-      }))));
+  set_speed(session_->speed());
   mode_label_->setText(mode_);
   setWindowTitle(tr("Terrascope — %1").arg(info.name));
   update_transport();
@@ -465,6 +469,7 @@ void MainWindow::on_updates() {
     }
   }
   if (std::optional<PastView> past = session_->take_past()) {
+    query_pending_ = false;
     show_past(*past);
     if (rebasing_) {
       for (const LiveUpdate& u : held_) {
@@ -543,6 +548,7 @@ void MainWindow::on_failed(const QString& message) {
 
 void MainWindow::seek_seconds(double t_s) {
   if (!session_) return;
+  stop_past_playback();
   const auto t = session_->info().begin_ns + static_cast<std::int64_t>(t_s * 1e9);
   if (!session_->info().view_only && t > session_->processed_ns()) {
     rebasing_ = false;  // running ahead: the view keeps following the live deltas
@@ -551,29 +557,76 @@ void MainWindow::seek_seconds(double t_s) {
   update_transport();
 }
 
+void MainWindow::set_speed(double speed) {
+  const auto nearest = std::min_element(kSpeeds.begin(), kSpeeds.end(),
+                                        [speed](double a, double b) { return std::abs(a - speed) < std::abs(b - speed); });
+  speed_->setCurrentIndex(static_cast<int>(std::distance(kSpeeds.begin(), nearest)));
+}
+
+bool MainWindow::playing() const { return past_playing_ || (session_ && session_->playing()); }
+
 void MainWindow::set_playing(bool playing) {
   if (!session_) return;
   if (playing) {
-    if (session_->viewing_past() && !session_->info().view_only) {
-      rebasing_ = true;
-      held_.clear();
+    if (session_->viewing_past() || session_->info().view_only) {
+      start_past_playback();
+    } else {
+      session_->play();
     }
-    session_->play();
   } else {
+    stop_past_playback();
     session_->pause();
   }
   update_transport();
 }
 
+void MainWindow::start_past_playback() {
+  const SessionInfo& info = session_->info();
+  past_from_ns_ = shown_time_ns_ > 0 && shown_time_ns_ < info.end_ns ? shown_time_ns_ : info.begin_ns;
+  past_clock_.start();
+  past_playing_ = true;
+  past_timer_->start();
+}
+
+void MainWindow::stop_past_playback() {
+  past_playing_ = false;
+  if (past_timer_ != nullptr) past_timer_->stop();
+}
+
+// One step of playback through the map: the next past view is asked for once the last one is
+// shown (each is a query of the whole map on the session's thread), at the time the clock says.
+void MainWindow::past_tick() {
+  if (!session_ || !past_playing_ || query_pending_) return;
+  const SessionInfo& info = session_->info();
+  const double speed = speed_->currentData().toDouble();
+  const auto t = past_from_ns_ + static_cast<std::int64_t>(static_cast<double>(past_clock_.elapsed()) * 1e6 * speed);
+  const std::int64_t newest = info.view_only ? info.end_ns : session_->processed_ns();
+  if (t >= newest) {
+    stop_past_playback();
+    if (info.view_only) {
+      session_->seek(newest);
+      query_pending_ = true;
+    } else {
+      rebasing_ = true;  // back to live: the newest state, then the pipeline's batches again
+      held_.clear();
+      session_->play();
+    }
+    update_transport();
+    return;
+  }
+  session_->seek(t);
+  query_pending_ = true;
+}
+
 void MainWindow::update_transport() {
   const bool open = session_ != nullptr;
   const bool view_only = open && session_->info().view_only;
-  play_->setEnabled(open && !view_only);
+  play_->setEnabled(open);
   step_->setEnabled(open && !view_only);
-  speed_->setEnabled(open && !view_only);
+  speed_->setEnabled(open);
   timeline_->setEnabled(open);
   live_->setEnabled(open);
-  play_->setText(open && session_->playing() ? tr("Pause") : tr("Play"));
+  play_->setText(open && playing() ? tr("Pause") : tr("Play"));
   if (!open) {
     time_label_->setText(tr("no log"));
     return;

@@ -67,6 +67,11 @@ class MainWindow : public QMainWindow {
   QString last_error() const { return last_error_; }
   void seek_seconds(double t_s);  // into the log
   void set_measuring(bool on);     // Tools > Measure distance
+  // Play / pause (Space). From a scrubbed past time (or in a map file) playback goes on from
+  // there through the map, at the chosen speed, until it reaches the newest batch.
+  void set_playing(bool playing);
+  bool playing() const;
+  void set_speed(double speed);  // the nearest of 0.25, 0.5, 1, 2, 4, 8
   // The last measurement: second point − first (world ENU metres), once two points are picked.
   std::optional<Eigen::Vector3d> measured() const;
   // Writes the exports of what the view shows (voxels.ply, ground.glb, ground.obj, …) from the
@@ -97,7 +102,9 @@ class MainWindow : public QMainWindow {
   void apply_live(const LiveUpdate& u);
   void update_transport();
   void update_status();
-  void set_playing(bool playing);
+  void start_past_playback();
+  void stop_past_playback();
+  void past_tick();
   void report_error(const QString& title, const QString& message);
   void add_recent(const QString& path);
   void rebuild_recent_menu();
@@ -139,6 +146,11 @@ class MainWindow : public QMainWindow {
   std::optional<std::int64_t> shown_batch_;
   std::int64_t shown_time_ns_ = 0;
   std::size_t rejected_ = 0;
+  QTimer* past_timer_ = nullptr;  // playback through the map from a past time
+  bool past_playing_ = false;
+  bool query_pending_ = false;     // a past view is on its way
+  std::int64_t past_from_ns_ = 0;
+  QElapsedTimer past_clock_;
   std::deque<std::int64_t> recent_batches_ms_;  // wall times of the last live batches (rate)
   QElapsedTimer wall_;
   double render_ms_sum_ = 0.0;

@@ -264,6 +264,21 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
   }
   EXPECT_EQ(vertices, totals.at(batch));
 
+  // Play from the middle: the view goes on through the map's batches, in order, to the newest.
+  std::vector<std::int64_t> replayed;
+  auto replay = QObject::connect(&w, &MainWindow::past_shown, [&] { replayed.push_back(w.shown_batch().value_or(-1)); });
+  w.set_speed(1.0);  // each past view is a query of the whole map: at 1× several fit in
+  w.set_playing(true);
+  EXPECT_TRUE(w.playing());
+  const auto last_batch = static_cast<std::int64_t>(reader.size() - 1);
+  ASSERT_TRUE(wait_for([&] { return !replayed.empty() && replayed.back() == last_batch; }, 300'000));
+  QObject::disconnect(replay);
+  EXPECT_TRUE(std::is_sorted(replayed.begin(), replayed.end()));
+  EXPECT_GE(replayed.front(), batch);
+  // Past views between the middle and the newest batch on the way.
+  EXPECT_GE(std::count_if(replayed.begin(), replayed.end(), [&](std::int64_t b) { return b > batch && b < last_batch; }), 1);
+  EXPECT_EQ(static_cast<long>(w.shown_voxels()), totals.rbegin()->second);
+
   // The CLI's map of the same log, opened alone (view only): the whole map, then the middle.
   MainWindow viewer;
   viewer.quiet_errors = true;
