@@ -49,6 +49,7 @@ struct SensorBatch {
   std::vector<CameraImage> images;
   std::vector<NavSample> nav;  // samples covering the batch, in time order
   std::shared_ptr<const RigCalibration> rig;
+  std::size_t packets = 0;  // sensor data packets the sweep was decoded from (0: not from packets)
 };
 
 }  // namespace terrascope

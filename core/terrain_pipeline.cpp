@@ -218,6 +218,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         report.read_ms = item->read_ms;
         const BatchRegistration r = registration_.process(batch);
         report.points_sensed = r.points_sensed;
+        report.packets = batch.packets;
         report.points_without_pose = r.points_without_pose;
         report.points_rejected = r.points_rejected;
         report.rejected = r.rejected;

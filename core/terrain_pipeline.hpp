@@ -79,6 +79,7 @@ struct BatchReport {
   std::size_t index = 0;
   std::int64_t stamp_ns = 0;
   std::size_t points_sensed = 0;
+  std::size_t packets = 0;  // the sensor packets of the batch (SensorBatch::packets)
   std::size_t points_without_pose = 0;
   std::size_t points_rejected = 0;  // in a batch rejected by the pose sanity check
   bool rejected = false;

@@ -38,7 +38,16 @@ VelodynePcapSource::VelodynePcapSource(const std::filesystem::path& path, PcapSo
     if (!s.firings.empty()) sweeps_.push_back({s.firings.front().stamp_ns, start});
   };
   std::size_t current_start = 0;
+  std::error_code size_error;
+  const auto file_bytes = static_cast<double>(std::filesystem::file_size(path, size_error));
+  double bytes_read = 0.0;
+  std::size_t datagrams = 0;
   while (const std::optional<UdpDatagram> d = reader.next()) {
+    // A record header, Ethernet, IPv4 and UDP headers around each payload.
+    bytes_read += static_cast<double>(d->payload.size() + 16 + 14 + 20 + 8);
+    if (options_.on_index_progress && ++datagrams % 64 == 0 && !size_error && file_bytes > 0) {
+      options_.on_index_progress(std::min(1.0, bytes_read / file_bytes));
+    }
     if (d->dst_port == velodyne::kPositionPort) {
       const auto p = decode_position_packet(d->payload, diagnostics_, path.string() + ": frame " + std::to_string(d->frame));
       if (!p || !p->fix || !p->fix->valid || !std::isfinite(p->fix->lat_deg) || !std::isfinite(p->fix->lon_deg)) continue;
@@ -59,7 +68,9 @@ VelodynePcapSource::VelodynePcapSource(const std::filesystem::path& path, PcapSo
     ++packet;
   }
   if (const std::optional<LidarSweep> last = decoder.flush()) add_sweep(*last, current_start);
+  if (options_.on_index_progress) options_.on_index_progress(1.0);
   model_ = decoder.model();
+  data_packets_ = packet;
   diagnostics_.merge(decoder.diagnostics());
   if (sweeps_.empty()) throw Error(path.string() + ": no Velodyne sweep in the capture (no data packets on port 2368)");
 }
@@ -108,6 +119,10 @@ SensorBatch VelodynePcapSource::read(std::size_t i) {
   batch.stamp_ns = want.stamp_ns;
   batch.lidar = std::move(*found);
   batch.rig = rig_;
+  // From the packet the sweep begins in to the one the next begins in (the packet of a wrap
+  // counts with the sweep it ends): the batches' counts add up to the capture's data packets.
+  auto begins_in = [this](std::size_t k) { return k == 0 ? 0 : k < sweeps_.size() ? sweeps_[k].start_packet + 1 : data_packets_; };
+  batch.packets = begins_in(i + 1) - begins_in(i);
   // The fixes around the sweep (a second either side: fixes come at 1 Hz or faster).
   const std::int64_t begin = batch.lidar.firings.front().stamp_ns - 1'000'000'000;
   const std::int64_t end = batch.lidar.firings.back().stamp_ns + 1'000'000'000;

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,6 +24,9 @@ namespace terrascope {
 struct PcapSourceOptions {
   VelodyneDecoderConfig decoder;
   double min_course_speed_mps = 0.5;  // slower, the course over ground is not a heading
+  // Called while the capture is indexed with the fraction of its bytes read so far (last 1.0),
+  // for a progress bar.
+  std::function<void(double)> on_index_progress;
 };
 
 class VelodynePcapSource final : public BatchSource {
@@ -58,6 +62,7 @@ class VelodynePcapSource final : public BatchSource {
   std::unique_ptr<PcapReader> reader_;
   std::unique_ptr<VelodyneDecoder> decoder_;
   std::size_t packet_ = 0, next_ = 0;
+  std::size_t data_packets_ = 0;  // in the capture
   std::vector<LidarSweep> pending_;
   bool ended_ = false;
 };

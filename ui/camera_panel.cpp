@@ -67,6 +67,8 @@ void CameraPanel::show_images(const std::vector<CameraImage>& images) {
   }
 }
 
+QWidget* CameraPanel::thumbnail(std::size_t camera) const { return camera < thumbs_.size() ? thumbs_[camera] : nullptr; }
+
 QImage CameraPanel::image(std::size_t camera) const { return camera < images_.size() ? images_[camera] : QImage(); }
 
 bool CameraPanel::eventFilter(QObject* watched, QEvent* event) {
@@ -88,6 +90,7 @@ void CameraPanel::enlarge(std::size_t camera) {
   dialog->setWindowTitle(names_[camera]);
   auto* layout = new QVBoxLayout(dialog);
   auto* label = new QLabel(dialog);
+  label->setObjectName(QStringLiteral("enlarged"));
   label->setPixmap(QPixmap::fromImage(images_[camera]));
   layout->addWidget(label);
   dialog->show();

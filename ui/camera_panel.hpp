@@ -25,6 +25,7 @@ class CameraPanel : public QWidget {
   void show_message(const QString& text);  // instead of thumbnails
 
   std::size_t thumbnails() const { return thumbs_.size(); }
+  QWidget* thumbnail(std::size_t camera) const;  // click it to enlarge
   QImage image(std::size_t camera) const;  // the last image shown (empty if none)
   QString message() const;
 

@@ -333,7 +333,11 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
       // Indexed on the pipeline thread; a file that is no capture fails there, and what was
       // open stays.
       const std::filesystem::path capture = path.toStdString();
-      SourceFactory open = [capture] { return std::make_unique<VelodynePcapSource>(capture); };
+      SourceFactory open = [capture](const SourceProgress& progress) {
+        PcapSourceOptions pcap_options;
+        pcap_options.on_index_progress = progress;
+        return std::make_unique<VelodynePcapSource>(capture, pcap_options);
+      };
       SessionOptions so{.texture = "off", .autoplay = options.autoplay, .speed = options.speed};
       adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so),
             tr("Playback: %1 (Velodyne capture)").arg(fi.fileName()), fi.absoluteFilePath());
@@ -353,7 +357,9 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
     return false;
   }
   const std::filesystem::path drive = path.toStdString();
-  SourceFactory open = [drive] { return std::make_unique<KittiRawReader>(drive, KittiReaderOptions{}); };
+  SourceFactory open = [drive](const SourceProgress&) {
+    return std::make_unique<KittiRawReader>(drive, KittiReaderOptions{});
+  };
   SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
   const std::filesystem::path map = session_map_path(fi.fileName());
   adopt(std::make_unique<PlaybackSession>(open, open, map, so), tr("Playback: %1").arg(fi.fileName()),
@@ -372,7 +378,7 @@ bool MainWindow::open_map(const QString& path) {
 }
 
 void MainWindow::open_simulator(double seconds, const OpenOptions& options) {
-  SourceFactory open = [seconds] {
+  SourceFactory open = [seconds](const SourceProgress&) {
     sim::SimConfig config = *sim::standard_drive("default", 1, seconds);
     return std::make_unique<sim::SimSource>(config);
   };
@@ -416,6 +422,12 @@ void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& 
   });
   connect(s, &PlaybackSession::progress, this, [this, s](double f) {
     if (session_.get() != s) return;
+    progress_->setFormat(tr("ahead %p%"));
+    progress_->setVisible(f < 1.0);
+    progress_->setValue(static_cast<int>(f * 100.0));
+  });
+  connect(s, &PlaybackSession::indexing, this, [this](double f) {
+    progress_->setFormat(tr("indexing %p%"));
     progress_->setVisible(f < 1.0);
     progress_->setValue(static_cast<int>(f * 100.0));
   });

@@ -128,7 +128,12 @@ void PlaybackSession::announce() {
 
 void PlaybackSession::run_pipeline() {
   try {
-    source_ = open_source_();
+    double reported = -1.0;
+    source_ = open_source_([this, &reported](double f) {
+      if (f - reported < 0.01 && f < 1.0) return;
+      reported = f;
+      QMetaObject::invokeMethod(this, [this, f] { emit indexing(f); }, Qt::QueuedConnection);
+    });
     info_.name = QString::fromStdString(source_->name());
     info_.batches = source_->size();
     if (info_.batches == 0) throw Error(source_->name() + ": the log has no batches");
@@ -231,7 +236,7 @@ void PlaybackSession::run_queries() {
         if (!durable_any_.load()) continue;  // nothing is in the map yet
         store = std::make_unique<MapStore>(map_path_, MapOpen::kRead);
       }
-      if (!second && open_second_) second = open_second_();
+      if (!second && open_second_) second = open_second_({});
       PastView view = query(*store, second.get(), at_ns);
       {
         const std::lock_guard lock(mutex_);

@@ -31,7 +31,9 @@
 
 namespace terrascope::ui {
 
-using SourceFactory = std::function<std::unique_ptr<BatchSource>()>;
+// Makes a log's source on a session thread; `progress` (fraction 0–1) reports a long index.
+using SourceProgress = std::function<void(double)>;
+using SourceFactory = std::function<std::unique_ptr<BatchSource>(const SourceProgress& progress)>;
 
 struct SessionOptions {
   std::string texture = "auto";  // cpu | gl | auto | off
@@ -106,6 +108,7 @@ class PlaybackSession : public QObject {
   void updates_ready();         // take_live() / take_past() have something
   void playback_finished();     // the pipeline reached the end of the log
   void progress(double fraction);  // while running ahead to a seek target
+  void indexing(double fraction);  // while the log is opened and indexed
 
  private:
   void run_pipeline();

@@ -33,7 +33,7 @@ TelemetryPanel::TelemetryPanel(QWidget* parent) : QWidget(parent) {
   form_->setVerticalSpacing(2);
   const QFont mono = QFontDatabase::systemFont(QFontDatabase::FixedFont);
   for (const char* field : {"Time", "Batch", "Lat / lon", "Altitude", "ENU", "Speed", "Heading", "Roll / pitch / yaw",
-                            "GPS fix", "Batch rate", "Stages", "Texture", "Store", "Voxels", "Rejected / dropped",
+                            "GPS fix", "Batch rate", "Packets", "Stages", "Texture", "Store", "Voxels", "Rejected / dropped",
                             "Memory"}) {
     auto* label = new QLabel(QStringLiteral("–"), this);
     label->setFont(mono);
@@ -100,6 +100,9 @@ void TelemetryPanel::show_report(const BatchReport& r, double batch_rate_hz) {
                                    .arg(r.points_sensed)
                                    .arg(static_cast<qulonglong>(r.counters.new_voxels)));
   set(QStringLiteral("Batch rate"), QStringLiteral("%1 Hz").arg(batch_rate_hz, 0, 'f', 1));
+  set(QStringLiteral("Packets"), r.packets == 0 ? tr("not from packets")
+                                                : QStringLiteral("%1 in the batch, %2 /s").arg(r.packets).arg(
+                                                      static_cast<double>(r.packets) * batch_rate_hz, 0, 'f', 0));
   const double terrain_ms = r.terrain.segmentation_ms + r.terrain.color_ms + r.terrain.pdb_ms + r.terrain.mdb_ms +
                             r.terrain.color_mesh_ms + r.terrain.occlusion_ms + r.terrain.visibility_ms;
   set(QStringLiteral("Stages"), QStringLiteral("read %1, reg %2, terrain %3 ms")
@@ -119,7 +122,7 @@ void TelemetryPanel::show_report(const BatchReport& r, double batch_rate_hz) {
 
 void TelemetryPanel::show_past_batch(std::int64_t map_batch) {
   set(QStringLiteral("Batch"), tr("%1 (from the map)").arg(map_batch));
-  for (const char* f : {"Batch rate", "Stages", "Texture", "Store"}) set(QString::fromLatin1(f), QStringLiteral("–"));
+  for (const char* f : {"Batch rate", "Packets", "Stages", "Texture", "Store"}) set(QString::fromLatin1(f), QStringLiteral("–"));
 }
 
 void TelemetryPanel::show_counts(std::size_t voxels_total, std::size_t rejected, std::size_t dropped) {

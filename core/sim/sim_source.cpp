@@ -120,6 +120,7 @@ SensorBatch SimSource::read(std::size_t i) {
       batch.images = images_between(begin, end);
       truth_.glitches = nav_.glitches_between(begin, end);
       batch.lidar = std::move(sweep);
+      batch.packets = packets_.size();
     }
     ++next_batch_;
   }

@@ -22,6 +22,7 @@
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QImage>
+#include <QLabel>
 #include <QStandardPaths>
 #include <QTimer>
 #include <QMouseEvent>
@@ -190,6 +191,19 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
   const QImage cam = w.cameras()->image(0);
   ASSERT_FALSE(cam.isNull());
   EXPECT_GT(image_stddev(cam), 15.0);
+  {  // a click on the thumbnail opens the image at full size
+    QWidget* thumb = w.cameras()->thumbnail(0);
+    ASSERT_NE(thumb, nullptr);
+    const QPointF at(thumb->width() / 2.0, thumb->height() / 2.0);
+    QMouseEvent release(QEvent::MouseButtonRelease, at, thumb->mapToGlobal(at), Qt::LeftButton, Qt::NoButton,
+                        Qt::NoModifier);
+    QApplication::sendEvent(thumb, &release);
+    QApplication::processEvents();
+    const QLabel* enlarged = w.cameras()->findChild<QLabel*>(QStringLiteral("enlarged"));
+    ASSERT_NE(enlarged, nullptr);
+    EXPECT_EQ(enlarged->pixmap().size(), cam.size());
+    enlarged->window()->close();
+  }
   KittiRawReader reader(log, KittiReaderOptions{.load_images = false});
   const SensorBatch last = reader.read(reader.size() - 1);
   ASSERT_FALSE(last.nav.empty());

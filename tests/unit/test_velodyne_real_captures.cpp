@@ -233,7 +233,7 @@ TEST(VelodynePcapSource, TheHdl32eCapturePlaysAsItsFourSweepsInAnyOrder) {
   EXPECT_FALSE(source.has_navigation());
   EXPECT_TRUE(source.rig()->cameras.empty());
   const DecodedCapture c = decode_capture(dir / "sample_velodyne_hdl32.pcap");
-  std::size_t returns = 0;
+  std::size_t returns = 0, packets = 0;
   for (std::size_t i = 0; i < source.size(); ++i) {
     const SensorBatch b = source.read(i);
     EXPECT_EQ(b.index, i);
@@ -243,8 +243,13 @@ TEST(VelodynePcapSource, TheHdl32eCapturePlaysAsItsFourSweepsInAnyOrder) {
     EXPECT_EQ(b.lidar.firings.size(), c.sweeps[i].firings.size());
     EXPECT_TRUE(b.nav.empty());
     returns += b.lidar.points.size();
+    packets += b.packets;
+    if (i == 1 || i == 2) {
+      EXPECT_NEAR(static_cast<double>(b.packets), 200.0, 2.0);  // 2401 firings of 12 a packet: ~200 a turn
+    }
   }
   EXPECT_EQ(returns, 146'705U);
+  EXPECT_EQ(packets, 500U);  // every data packet of the capture, once
   for (const std::size_t i : {2U, 1U, 3U, 0U, 1U}) {  // scrubbing: jumps back and forth
     const SensorBatch b = source.read(i);
     ASSERT_EQ(b.lidar.points.size(), c.sweeps[i].points.size()) << i;
@@ -257,6 +262,21 @@ TEST(VelodynePcapSource, TheHdl32eCapturePlaysAsItsFourSweepsInAnyOrder) {
 
 // The VLP-16 capture's position packets give every sweep the fix of its $GPRMC: position, no
 // altitude, and (standing still at 0.034 kn) no course: the heading stays 0.
+TEST(VelodynePcapSource, IndexingReportsItsProgressUpToTheWholeFile) {
+  TERRASCOPE_REQUIRE_VELODYNE_PCAP(dir);
+  std::vector<double> progress;
+  PcapSourceOptions options;
+  options.on_index_progress = [&](double f) { progress.push_back(f); };
+  VelodynePcapSource source(dir / "sample_velodyne_hdl32.pcap", options);
+  ASSERT_GE(progress.size(), 8U);  // 500 datagrams, every 64th, then the end
+  EXPECT_TRUE(std::is_sorted(progress.begin(), progress.end()));
+  EXPECT_GT(progress.front(), 0.0);
+  EXPECT_EQ(progress.back(), 1.0);
+  // 448 of the 500 datagrams read: the headers are all there is besides the payloads, so the
+  // estimate is the true fraction of the file (632,024 bytes, a 24-byte file header).
+  EXPECT_NEAR(progress[progress.size() - 2], 448.0 * (1206 + 58) / 632'024.0, 1e-9);
+}
+
 TEST(VelodynePcapSource, TheVlp16CapturesFixesBecomeNavigationSamples) {
   TERRASCOPE_REQUIRE_VELODYNE_PCAP(dir);
   VelodynePcapSource source(dir / "sample_velodyne_vlp16_gps.pcap");
