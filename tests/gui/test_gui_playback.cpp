@@ -393,9 +393,17 @@ TEST(GuiPlayback, AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps) {
 }
 
 TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
+  const fs::path log = kOut / "sim-recording-short";
+  ASSERT_NO_FATAL_FAILURE(record_sim(log, 1));
   MainWindow w;
-  w.quiet_errors = true;
-  w.show();
+  bool finished = false;
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "off", finished));
+  ASSERT_TRUE(wait_for([&] { return finished; }, 120'000));
+  PlaybackSession* const open = w.session();
+  ASSERT_NE(open, nullptr);
+  const QString name = open->info().name;
+  const std::size_t voxels = w.shown_voxels();
+  EXPECT_GT(voxels, 0U);
   const fs::path empty = kOut / "not-a-log";
   fs::create_directories(empty);
   EXPECT_FALSE(w.open_log(QString::fromStdString(empty.string())));
@@ -403,7 +411,6 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   // A file named like a capture fails on the pipeline thread, where it is indexed.
   const fs::path junk = kOut / "junk.pcap";
   { std::FILE* f = std::fopen(junk.c_str(), "wb"); std::fputs("not a capture", f); std::fclose(f); }
-  w.quiet_errors = true;
   const QString before = w.last_error();
   EXPECT_TRUE(w.open_log(QString::fromStdString(junk.string())));
   ASSERT_TRUE(wait_for([&] { return w.last_error() != before; }, 30'000));
@@ -421,7 +428,9 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   EXPECT_TRUE(w.open_log(QString::fromStdString(future.string())));
   ASSERT_TRUE(wait_for([&] { return w.last_error().contains(QStringLiteral("newer than this Terrascope reads")); }, 30'000))
       << w.last_error().toStdString();
-  EXPECT_EQ(w.session(), nullptr);  // nothing was open, nothing is
+  EXPECT_EQ(w.session(), open);  // the recording is still what is open, as it was
+  EXPECT_EQ(w.session()->info().name, name);
+  EXPECT_EQ(w.shown_voxels(), voxels);
 }
 
 }  // namespace
