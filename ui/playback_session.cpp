@@ -99,7 +99,7 @@ void PlaybackSession::go_live() {
 }
 
 PipelineTotals PlaybackSession::totals() const {
-  const std::lock_guard lock(const_cast<std::mutex&>(mutex_));
+  const std::lock_guard lock(mutex_);
   return totals_;
 }
 

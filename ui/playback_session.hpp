@@ -126,7 +126,7 @@ class PlaybackSession : public QObject {
   std::unique_ptr<TerrainPipeline> pipeline_;
   PipelineTotals totals_;
 
-  std::mutex mutex_;  // guards the staged results, the query request and totals_
+  mutable std::mutex mutex_;  // guards the staged results, the query request and totals_
   std::vector<LiveUpdate> live_;
   std::optional<PastView> past_;
   std::optional<std::int64_t> query_at_;
