@@ -83,6 +83,7 @@ void sample_memory(BuildSummary& summary) {
   if (const auto rss = resident_set_bytes()) {
     summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
     summary.heap_mb.push_back(static_cast<double>(heap_in_use_bytes()) / 1e6);
+    summary.embree_mb.push_back(static_cast<double>(embree_bytes_in_use()) / 1e6);
   }
 }
 

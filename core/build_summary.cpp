@@ -103,6 +103,7 @@ std::string BuildSummary::to_json() const {
     for (std::size_t i = 0; i < rss_mb.size(); ++i) {
       nlohmann::json sample = {{"t_s", rss_mb[i].first}, {"rss_mb", rss_mb[i].second}};
       if (i < heap_mb.size()) sample["heap_in_use_mb"] = heap_mb[i];
+      if (i < embree_mb.size()) sample["embree_mb"] = embree_mb[i];
       series.push_back(sample);
     }
     j["rss_over_time"] = series;

@@ -60,6 +60,7 @@ struct BuildSummary {
   // use at the same times.
   std::vector<std::pair<double, double>> rss_mb;
   std::vector<double> heap_mb;
+  std::vector<double> embree_mb;
   double log_duration_s = 0.0;
   double wall_s = 0.0;
   StageTimes times;

@@ -1,5 +1,7 @@
 #include "core/occlusion_scene.hpp"
 
+#include "core/process_memory.hpp"
+
 #include <array>
 #include <cmath>
 #include <limits>
@@ -188,6 +190,7 @@ OcclusionScene::OcclusionScene(OcclusionConfig config) : impl_(std::make_unique<
   if (impl_->device == nullptr) {
     throw Error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
   }
+  watch_embree_device(impl_->device);
   radius_ = config.voxel_radius_m;
   impl_->voxels_top = new_scene(impl_->device);
   impl_->mesh_top = new_scene(impl_->device);

@@ -3,7 +3,10 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <fstream>
+
+#include <embree3/rtcore.h>
 
 namespace terrascope {
 
@@ -17,6 +20,26 @@ std::optional<std::size_t> resident_set_bytes() {
 std::size_t heap_in_use_bytes() {
   const struct mallinfo2 m = mallinfo2();
   return m.uordblks + m.hblkhd;
+}
+
+namespace {
+
+std::atomic<std::int64_t> embree_bytes{0};
+
+bool on_embree_memory(void*, ssize_t bytes, bool) {
+  embree_bytes.fetch_add(bytes, std::memory_order_relaxed);
+  return true;  // never refuse an allocation
+}
+
+}  // namespace
+
+std::size_t embree_bytes_in_use() {
+  const std::int64_t b = embree_bytes.load(std::memory_order_relaxed);
+  return b > 0 ? static_cast<std::size_t>(b) : 0;
+}
+
+void watch_embree_device(void* device) {
+  rtcSetDeviceMemoryMonitorFunction(static_cast<RTCDevice>(device), &on_embree_memory, nullptr);
 }
 
 }  // namespace terrascope

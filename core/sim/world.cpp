@@ -1,5 +1,7 @@
 #include "core/sim/world.hpp"
 
+#include "core/process_memory.hpp"
+
 #include <embree3/rtcore.h>
 
 #include <array>
@@ -167,6 +169,7 @@ World::World(const WorldConfig& config) : layout_(make_layout(config)), scene_(s
 
   scene_->device = rtcNewDevice("threads=1");
   if (!scene_->device) throw Error("embree: cannot create a device");
+  watch_embree_device(scene_->device);
   scene_->scene = rtcNewScene(scene_->device);
   rtcSetSceneBuildQuality(scene_->scene, RTC_BUILD_QUALITY_HIGH);
   // Robust traversal: rays grazing a mesh edge (a laser along a terrain grid line) must not

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "core/lidar_model.hpp"
+#include "core/process_memory.hpp"
 #include "core/sim/sim_camera.hpp"
 #include "core/sim/sim_lidar.hpp"
 #include "core/sim/sim_rig.hpp"
@@ -157,6 +159,27 @@ TEST(SimWorld, SameSeedSameWorldOtherSeedOtherWorld) {
   EXPECT_EQ(a.layout().buildings[3].min_m, b.layout().buildings[3].min_m);
   EXPECT_EQ(a.triangle_count(), b.triangle_count());
   EXPECT_NE(a.triangle_count(), c.triangle_count());
+}
+
+}  // namespace
+}  // namespace terrascope::sim
+
+namespace terrascope::sim {
+namespace {
+
+// Embree's memory monitor counts what a world's BVH holds (Embree maps it itself, so malloc's
+// statistics miss it) and gives it back when the world goes.
+TEST(SimWorld, EmbreeMemoryIsCountedWhileAWorldExistsAndReturnedAfter) {
+  const std::size_t before = embree_bytes_in_use();
+  std::size_t during = 0;
+  {
+    const World w(WorldConfig{});
+    during = embree_bytes_in_use();
+  }
+  const std::size_t after = embree_bytes_in_use();
+  std::printf("Embree: %.1f MB for the default world\n", static_cast<double>(during - before) / 1e6);
+  EXPECT_GT(during, before + 1'000'000);  // a world of buildings, trees and cars: megabytes
+  EXPECT_LT(after, before + (during - before) / 10);
 }
 
 }  // namespace
