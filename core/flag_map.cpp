@@ -101,7 +101,6 @@ FlagMap::FlagMap(const FlagMapConfig& config, const VoxelKey& center)
   }
   madvise(mem, memory_bytes(), MADV_HUGEPAGE);
   words_ = static_cast<std::uint64_t*>(mem);
-  if (config_.prefault) std::memset(words_, 0, memory_bytes());  // writes fault the pages in
 }
 
 FlagMap::~FlagMap() { munmap(words_, memory_bytes()); }

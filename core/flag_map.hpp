@@ -28,10 +28,6 @@ struct FlagMapConfig {
   // Shift policy: recentre L_0 on the sensor when it is this far from L_0.
   double shift_distance_xy_m = 12.8;
   double shift_distance_z_m = 3.2;
-  // Fault every page in at construction instead of where the window first goes: a long mapping
-  // session's memory is then flat from the start (the window visits all of it within the first
-  // minutes anyway), and no batch pays page faults. Off for short runs and tests.
-  bool prefault = false;
 
   void validate() const;  // throws ConfigError
 };

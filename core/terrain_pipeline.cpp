@@ -104,8 +104,6 @@ void add_texture(BatchReport& report, const NodeTexture& texture) {
 }  // namespace
 
 TerrainPipeline::Opened TerrainPipeline::open_store(PipelineConfig config) {
-  // A map is a long session: its flag map is faulted in once, at the start (flat memory).
-  if (config.store) config.registration.flag_map.prefault = true;
   Opened opened{std::move(config), nullptr};
   if (!opened.config.store) return opened;
   const StoreConfig& sc = *opened.config.store;

@@ -9,7 +9,6 @@
 
 #include "core/error.hpp"
 #include "core/flag_map.hpp"
-#include "core/process_memory.hpp"
 
 namespace terrascope {
 namespace {
@@ -145,31 +144,6 @@ TEST(FlagMap, InvalidConfigIsAConfigError) {
   c = FlagMapConfig{};
   c.shift_distance_xy_m = 100.0;  // beyond the window
   EXPECT_THROW(FlagMap{c}, ConfigError);
-}
-
-}  // namespace
-}  // namespace terrascope
-
-namespace terrascope {
-namespace {
-
-// The default window (72 MiB) is resident at once when prefaulted, and only where it is
-// written otherwise.
-TEST(FlagMap, APrefaultedWindowIsResidentFromTheStart) {
-  for (const bool prefault : {false, true}) {
-    FlagMapConfig config;
-    config.prefault = prefault;
-    const std::size_t before = resident_set_bytes().value_or(0);
-    const FlagMap map(config);
-    const std::size_t after = resident_set_bytes().value_or(0);
-    const double grown = static_cast<double>(after) - static_cast<double>(before);
-    const auto bytes = static_cast<double>(map.memory_bytes());
-    if (prefault) {
-      EXPECT_GT(grown, 0.9 * bytes);
-    } else {
-      EXPECT_LT(grown, 0.1 * bytes);
-    }
-  }
 }
 
 }  // namespace
