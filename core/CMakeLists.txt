@@ -6,6 +6,7 @@ add_library(terrascope_core
   batch_source.hpp
   build_summary.cpp
   calibration.cpp
+  drive_command.cpp
   error.cpp
   flag_map.cpp
   ground_mesh.cpp
@@ -67,5 +68,6 @@ add_library(terrascope::core ALIAS terrascope_core)
 target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrascope_core
   PUBLIC Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF SQLite::SQLite3 PkgConfig::ZSTD)
+  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF SQLite::SQLite3 PkgConfig::ZSTD
+  OpenSSL::Crypto)
 terrascope_set_warnings(terrascope_core)

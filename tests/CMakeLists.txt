@@ -13,6 +13,7 @@ add_executable(terrascope_core_tests
   unit/test_pose_sanity.cpp
   unit/test_bounded_queue.cpp
   unit/test_playback_pacer.cpp
+  unit/test_drive_command.cpp
   unit/test_text_formats.cpp
   unit/test_kitti_bad_input.cpp
   unit/test_kitti_sample.cpp
@@ -40,7 +41,7 @@ add_executable(terrascope_core_tests
   unit/test_velodyne_real_captures.cpp
 )
 target_link_libraries(terrascope_core_tests PRIVATE terrascope_core GTest::gtest_main opencv_imgcodecs
-  TinyGLTF::TinyGLTF SQLite::SQLite3)
+  TinyGLTF::TinyGLTF SQLite::SQLite3 OpenSSL::Crypto)
 target_compile_definitions(terrascope_core_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_core_tests)
 gtest_discover_tests(terrascope_core_tests DISCOVERY_TIMEOUT 60)
