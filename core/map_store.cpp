@@ -430,6 +430,11 @@ void MapStore::compact_node(NodeKey key) {
   insert.bind(5, static_cast<std::int64_t>(voxels.size())).bind(6, ground).bind(7, data).run();
 }
 
+void remove_map_files(const std::filesystem::path& path) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(path.string() + suffix, ec);
+}
+
 std::int64_t MapStore::last_voxel_ns_through(std::int64_t batch) const {
   Statement s = impl_->prepare("SELECT max(coalesce(last_voxel_ns, stamp_ns)) FROM batches WHERE idx <= ?");
   s.bind(1, batch);

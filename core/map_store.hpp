@@ -47,6 +47,10 @@ enum class MapOpen : std::uint8_t {
 
 inline constexpr int kMapSchemaVersion = 2;
 
+// Deletes a map file with its SQLite companions (-wal, -shm, -journal); what is not there is
+// no error.
+void remove_map_files(const std::filesystem::path& path);
+
 struct StoredTexture {
   NodeKey key;
   std::int64_t stamp_ns = 0;  // the time of the images of its last change

@@ -102,10 +102,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
 MainWindow::~MainWindow() {
   if (export_thread_.joinable()) export_thread_.join();
   session_.reset();  // joins its threads before the map file goes
-  if (!temp_map_.empty()) {
-    std::error_code ec;
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(temp_map_.string() + suffix, ec);
-  }
+  if (!temp_map_.empty()) remove_map_files(temp_map_);
 }
 
 void MainWindow::build_docks() {
@@ -397,10 +394,7 @@ void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& 
   connect(s, &PlaybackSession::opened, this, [this, s, mode, recent] {
     session_.reset(s);
     s->setParent(nullptr);
-    if (!temp_map_.empty() && temp_map_ != s->map_path()) {
-      std::error_code ec;
-      for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(temp_map_.string() + suffix, ec);
-    }
+    if (!temp_map_.empty() && temp_map_ != s->map_path()) remove_map_files(temp_map_);
     temp_map_ = s->info().view_only ? std::filesystem::path() : s->map_path();
     statusBar()->clearMessage();
     mode_ = mode;

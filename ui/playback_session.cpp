@@ -13,10 +13,6 @@ namespace {
 
 constexpr std::size_t kMaxStagedUpdates = 8;  // the pipeline waits (losslessly) beyond this
 
-void remove_map(const std::filesystem::path& p) {
-  std::error_code ec;
-  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(p.string() + suffix, ec);
-}
 
 // The log's batch of t: the last one stamped ≤ t (the first for t before the log).
 std::size_t batch_of(const BatchSource& source, std::int64_t t_ns) {
@@ -152,7 +148,7 @@ void PlaybackSession::run_pipeline() {
             gpu::texture_painter_factory(*backend, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
       }
     }
-    remove_map(map_path_);
+    remove_map_files(map_path_);
     StoreConfig store;
     store.path = map_path_;
     store.source_name = source_->name();
