@@ -23,6 +23,34 @@
 namespace terrascope::cli {
 namespace fs = std::filesystem;
 
+void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
+  auto* out = cmd.add_option("--out", args.out_dir, "Folder for voxels.ply, ground.glb and summary.json");
+  auto* map = cmd.add_option("--map", args.map_path,
+                             "Write the map to this terrain store (created, or continued when it holds a map); "
+                             "memory stays flat, nodes are paged");
+  cmd.callback([out, map] {
+    if (out->count() == 0 && map->count() == 0) throw CLI::RequiredError("--out or --map");
+  });
+  cmd.add_option("--rss-every", args.rss_period_s, "Sample resident memory every this many seconds of log")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--texture-versions", args.texture_version_s,
+                 "Keep a node texture version at most this often (seconds) in the map")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--texture-codec", args.texture_codec, "Node textures in the map: zstd (default) or png")
+      ->check(CLI::IsMember({"zstd", "png"}));
+  cmd.add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
+  cmd.add_option("--method", args.method, "Ground segmentation: local (default) or paper (global histogram)")
+      ->check(CLI::IsMember({"local", "paper"}));
+  cmd.add_option("--texture", args.texture,
+                 "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
+                 "be had (auto, the default), or not at all (off: the color mesh only)")
+      ->check(CLI::IsMember({"cpu", "gl", "auto", "off"}));
+  cmd.add_option("--color-mesh-top-view", args.color_mesh_top_view_path,
+                 "Also write the top view of the color mesh (one color per vertex), for comparison");
+  cmd.add_flag("--no-color", args.no_color, "Do not project voxels and vertices into the camera images");
+  cmd.add_flag("-q,--quiet", args.quiet, "Print only the summary");
+}
+
 void add_build_command(CLI::App& app, BuildArgs& args) {
   CLI::App* cmd =
       app.add_subcommand("build", "Build the terrain (PDB voxels, MDB ground mesh) from a log and export it");
@@ -30,37 +58,13 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
-  auto* out = cmd->add_option("--out", args.out_dir, "Folder for voxels.ply, ground.glb and summary.json");
-  auto* map = cmd->add_option("--map", args.map_path,
-                              "Write the map to this terrain store (created, or continued when it holds a map); "
-                              "memory stays flat, nodes are paged");
-  cmd->callback([out, map] {
-    if (out->count() == 0 && map->count() == 0) throw CLI::RequiredError("--out or --map");
-  });
-  cmd->add_option("--rss-every", args.rss_period_s, "Sample resident memory every this many seconds of log")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--texture-versions", args.texture_version_s,
-                  "Keep a node texture version at most this often (seconds) in the map")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--texture-codec", args.texture_codec, "Node textures in the map: zstd (default) or png")
-      ->check(CLI::IsMember({"zstd", "png"}));
-  cmd->add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
-  cmd->add_option("--method", args.method, "Ground segmentation: local (default) or paper (global histogram)")
-      ->check(CLI::IsMember({"local", "paper"}));
+  add_terrain_options(*cmd, args);
   cmd->add_option("--camera-rate", args.camera_rate_hz, "Simulator camera rate in Hz")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args.seed, "Simulator world and navigation seed");
   cmd->add_option("--speed", args.speed_mps, "Simulator route speed in m/s (default 3.87, at most 8)")
       ->check(CLI::Range(0.5, 8.0));
   cmd->add_option("--nav-noise", args.nav_noise, "Scale the simulated GPS/IMU noise (1: the default, 0: none)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--texture", args.texture,
-                  "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
-                  "be had (auto, the default), or not at all (off: the color mesh only)")
-      ->check(CLI::IsMember({"cpu", "gl", "auto", "off"}));
-  cmd->add_option("--color-mesh-top-view", args.color_mesh_top_view_path,
-                  "Also write the top view of the color mesh (one color per vertex), for comparison");
-  cmd->add_flag("--no-color", args.no_color, "Do not project voxels and vertices into the camera images");
-  cmd->add_flag("-q,--quiet", args.quiet, "Print only the summary");
 }
 
 namespace {
@@ -94,6 +98,13 @@ int run_build(const BuildArgs& args) {
     std::cerr << "build: give a KITTI drive directory, a recording or --sim SECONDS\n";
     return 2;
   }
+  std::unique_ptr<BatchSource> source = open_source(args);
+  return build_from_source(*source, args, SourceMode::kLog);
+}
+
+int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode mode,
+                      const std::function<void(const BatchReport&)>& also) {
+  BatchSource* source = &source_ref;
   const fs::path out_dir(args.out_dir);
   if (!args.out_dir.empty()) {
     std::error_code ec;
@@ -101,8 +112,8 @@ int run_build(const BuildArgs& args) {
     if (ec) throw IoError(out_dir.string() + ": cannot create the output folder: " + ec.message());
   }
 
-  std::unique_ptr<BatchSource> source = open_source(args);
   PipelineConfig config;
+  config.mode = mode;
   config.terrain.color = !args.no_color;
   config.terrain.segmentation.method =
       args.method == "paper" ? GroundMethod::kGlobalHistogram : GroundMethod::kLocalHistogram;
@@ -133,6 +144,7 @@ int run_build(const BuildArgs& args) {
       std::printf("durable %lld\n", static_cast<long long>(report.store.map_index));
       std::fflush(stdout);
     }
+    if (also) also(report);
     if (summary.log_duration_s >= next_rss_s) {
       sample_memory(summary);
       next_rss_s += args.rss_period_s;

@@ -5,7 +5,10 @@
 // optionally top-view images; with --map the terrain store (paging, durable batches).
 
 #include <cstdint>
+#include <functional>
 #include <string>
+
+#include "core/terrain_pipeline.hpp"
 
 namespace CLI {
 class App;
@@ -34,6 +37,11 @@ struct BuildArgs {
 };
 
 void add_build_command(CLI::App& app, BuildArgs& args);
+// The terrain options of `build` (what `live` shares with it).
+void add_terrain_options(CLI::App& cmd, BuildArgs& args);
 int run_build(const BuildArgs& args);
+// `build` on an open source (a log, or the robot link in live mode); `also` sees every report.
+int build_from_source(BatchSource& source, const BuildArgs& args, SourceMode mode,
+                      const std::function<void(const BatchReport&)>& also = {});
 
 }  // namespace terrascope::cli

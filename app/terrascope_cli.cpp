@@ -9,6 +9,7 @@
 #include "app/cli_map.hpp"
 #include "app/cli_eval_ground.hpp"
 #include "app/cli_eval_texture.hpp"
+#include "app/cli_live.hpp"
 #include "app/cli_register.hpp"
 #include "core/allocator_tuning.hpp"
 #include "core/error.hpp"
@@ -39,6 +40,8 @@ int main(int argc, char** argv) {
   terrascope::cli::add_eval_ground_command(app, eval_ground_args);
   terrascope::cli::EvalTextureArgs eval_texture_args;
   terrascope::cli::add_eval_texture_command(app, eval_texture_args);
+  terrascope::cli::LiveArgs live_args;
+  CLI::App* live = terrascope::cli::add_live_command(app, live_args);
   terrascope::cli::MapCommands map_commands;
   terrascope::cli::add_map_commands(app, map_commands);
   CLI::App* gl_info = app.add_subcommand("gl-info", "Create the headless GL compute context and print its version");
@@ -50,6 +53,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("eval-ground")) return terrascope::cli::run_eval_ground(eval_ground_args);
     if (app.got_subcommand("eval-texture")) return terrascope::cli::run_eval_texture(eval_texture_args);
     if (app.got_subcommand(gl_info)) return run_gl_info();
+    if (app.got_subcommand(live)) return terrascope::cli::run_live(live_args);
     if (app.got_subcommand(map_commands.info_cmd)) return terrascope::cli::run_info(map_commands.info);
     if (app.got_subcommand(map_commands.verify_cmd)) return terrascope::cli::run_verify(map_commands.verify);
     if (app.got_subcommand(map_commands.export_cmd)) return terrascope::cli::run_export(map_commands.exported);

@@ -1,7 +1,11 @@
 // terrascope-sim: the simulated robot. `record` writes a drive as a KITTI-raw-like log (and
-// the LiDAR as a pcap); `snapshot` renders what the robot's cameras see at a time.
+// the LiDAR as a pcap); `snapshot` renders what the robot's cameras see at a time; `serve` is
+// the robot on the network (docs/robot-link.md), with fault injection.
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -18,12 +22,15 @@
 
 #include "core/allocator_tuning.hpp"
 #include "core/error.hpp"
+#include "core/drive_command.hpp"
 #include "core/kitti_raw_writer.hpp"
+#include "core/robot_profile.hpp"
 #include "core/pcap_writer.hpp"
 #include "core/velodyne_packet.hpp"
 #include "core/sim/route.hpp"
 #include "core/sim/sim_source.hpp"
 #include "core/sim/sim_camera.hpp"
+#include "core/sim/sim_robot.hpp"
 #include "core/sim/sim_rig.hpp"
 #include "core/sim/vehicle.hpp"
 #include "core/sim/world.hpp"
@@ -133,6 +140,104 @@ int run_record(const RecordArgs& args) {
   return 0;
 }
 
+struct ServeArgs {
+  double seconds = 3600.0;
+  std::string operator_host = "127.0.0.1";
+  std::string listen_host = "127.0.0.1";
+  std::string key_path = "terrascope-sim.key";
+  std::string profile_path;
+  std::string drive = "commands";
+  double camera_rate_hz = terrascope::sim::SimConfig{}.camera_rate_hz;
+  std::uint64_t seed = 1;
+  terrascope::LinkPorts ports;
+  double loss = 0.0, reorder = 0.0, duplicate = 0.0, delay_ms = 0.0;
+  double outage_at_s = -1.0, outage_s = 0.0, restart_at_s = -1.0;
+};
+
+std::atomic<terrascope::sim::SimRobot*> g_serving{nullptr};
+
+int run_serve(const ServeArgs& args) {
+  namespace sim = terrascope::sim;
+  sim::SimRobotConfig config;
+  config.sim.duration_s = args.seconds;
+  config.sim.world.seed = args.seed;
+  config.sim.nav.seed = args.seed;
+  config.sim.camera_rate_hz = args.camera_rate_hz;
+  config.sim.render_cameras = args.camera_rate_hz > 0.0;
+  config.drive = args.drive == "route" ? sim::DriveMode::kRoute : sim::DriveMode::kCommands;
+  config.operator_host = args.operator_host;
+  config.listen_host = args.listen_host;
+  config.ports = args.ports;
+  // The key: the file's, or a new one written there for the operator station to read.
+  const std::filesystem::path key_path(args.key_path);
+  if (std::filesystem::exists(key_path)) {
+    config.command_key = terrascope::read_command_key(key_path);
+  } else {
+    config.command_key = terrascope::make_command_key();
+    terrascope::write_command_key(key_path, config.command_key);
+    std::printf("wrote a new command key to %s\n", key_path.c_str());
+  }
+  config.command_key_file = std::filesystem::absolute(key_path).string();
+  config.faults.loss = args.loss;
+  config.faults.reorder = args.reorder;
+  config.faults.duplicate = args.duplicate;
+  config.faults.delay_ns = static_cast<std::int64_t>(args.delay_ms * 1e6);
+  if (args.outage_at_s >= 0.0) {
+    config.faults.outage_start_ns = static_cast<std::int64_t>(args.outage_at_s * 1e9);
+    config.faults.outage_ns = static_cast<std::int64_t>(args.outage_s * 1e9);
+  }
+  config.faults.seed = args.seed;
+  config.restart_at_ns = args.restart_at_s >= 0.0 ? static_cast<std::int64_t>(args.restart_at_s * 1e9) : -1;
+  sim::SimRobot robot(config);
+  if (!args.profile_path.empty()) {
+    terrascope::write_robot_profile(robot.profile(), args.profile_path);
+    std::printf("wrote the robot profile to %s\n", args.profile_path.c_str());
+  }
+  std::printf("serving on %s (stream tcp %u, commands udp %u) to %s (lidar %u, position %u, navigation %u); "
+              "driving by %s\n",
+              args.listen_host.c_str(), args.ports.stream, args.ports.command, args.operator_host.c_str(),
+              args.ports.lidar, args.ports.position, args.ports.nav, args.drive.c_str());
+  std::fflush(stdout);
+  g_serving.store(&robot);
+  std::signal(SIGINT, [](int) {
+    if (auto* r = g_serving.load()) r->stop();
+  });
+  std::signal(SIGTERM, [](int) {
+    if (auto* r = g_serving.load()) r->stop();
+  });
+  std::atomic<bool> done{false};
+  std::thread progress([&] {
+    for (int tick = 1; !done.load(); ++tick) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (tick % 50 != 0) continue;
+      const sim::SimRobotStats s = robot.stats();
+      std::printf("  %.1f s served: %zu packets, %zu navigation, %zu camera frames; %zu stream clients; commands "
+                  "%zu accepted, %zu refused; %.1f m/s; late by at most %.0f ms\n",
+                  static_cast<double>(s.batches) / 10.0, s.packets, s.nav_datagrams, s.camera_frames,
+                  s.stream_clients, s.commands.accepted,
+                  s.commands.malformed + s.commands.forged + s.commands.replayed + s.commands.out_of_order +
+                      s.commands.stale,
+                  s.speed_mps, s.late_ms_max);
+      std::fflush(stdout);
+    }
+  });
+  robot.run();
+  g_serving.store(nullptr);
+  done.store(true);
+  progress.join();
+  const sim::SimRobotStats s = robot.stats();
+  std::printf("served %.1f s: %zu batches, %zu packets, %zu position packets, %zu navigation datagrams, %zu camera "
+              "frames, %zu restarts\n"
+              "faults: %zu offered, %zu sent, %zu lost, %zu reordered, %zu duplicated, %zu in the outage\n"
+              "commands: %zu accepted, %zu malformed, %zu forged, %zu replayed, %zu out of order, %zu stale; "
+              "%zu dead-man stops (last %.0f ms after the last valid command)\n",
+              static_cast<double>(s.batches) / 10.0, s.batches, s.packets, s.position_packets, s.nav_datagrams,
+              s.camera_frames, s.restarts, s.faults.offered, s.faults.sent, s.faults.lost, s.faults.reordered,
+              s.faults.duplicated, s.faults.in_outage, s.commands.accepted, s.commands.malformed, s.commands.forged,
+              s.commands.replayed, s.commands.out_of_order, s.commands.stale, s.dead_man_stops, s.last_stop_delay_ms);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -157,11 +262,42 @@ int main(int argc, char** argv) {
   record->add_option("--nav-glitches", rec.glitches_per_min,
                      "GPS/IMU glitches per minute (jumps, dropouts and attitude spikes in equal parts)")
       ->check(CLI::NonNegativeNumber);
+  ServeArgs serve_args;
+  CLI::App* serve = app.add_subcommand("serve", "Be a robot on the network: stream the sensors, drive by commands");
+  serve->add_option("--seconds", serve_args.seconds, "Length of the drive")->check(CLI::PositiveNumber);
+  serve->add_option("--to", serve_args.operator_host, "Where the UDP streams go (the operator station)");
+  serve->add_option("--listen", serve_args.listen_host, "Address the stream and the command port listen on");
+  serve->add_option("--key", serve_args.key_path, "Command key file (made with a new key when absent)");
+  serve->add_option("--profile-out", serve_args.profile_path, "Also write the robot profile (TOML) here");
+  serve->add_option("--drive", serve_args.drive, "route: follow the route; commands: drive by the operator (default)")
+      ->check(CLI::IsMember({"route", "commands"}));
+  serve->add_option("--camera-rate", serve_args.camera_rate_hz, "Frames per second of each camera (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  serve->add_option("--seed", serve_args.seed, "World, noise and fault seed");
+  serve->add_option("--lidar-port", serve_args.ports.lidar, "Velodyne data packets (UDP)");
+  serve->add_option("--position-port", serve_args.ports.position, "Velodyne position packets (UDP)");
+  serve->add_option("--nav-port", serve_args.ports.nav, "Navigation datagrams (UDP)");
+  serve->add_option("--stream-port", serve_args.ports.stream, "Profile and camera frames (TCP, listening)");
+  serve->add_option("--command-port", serve_args.ports.command, "Drive commands (UDP, listening)");
+  serve->add_option("--loss", serve_args.loss, "Fault: fraction of datagrams lost (0–0.3)")->check(CLI::Range(0.0, 0.3));
+  serve->add_option("--reorder", serve_args.reorder, "Fault: fraction of datagrams sent after the next")
+      ->check(CLI::Range(0.0, 1.0));
+  serve->add_option("--duplicate", serve_args.duplicate, "Fault: fraction of datagrams sent twice")
+      ->check(CLI::Range(0.0, 1.0));
+  serve->add_option("--delay-ms", serve_args.delay_ms, "Fault: everything leaves this much later")
+      ->check(CLI::NonNegativeNumber);
+  serve->add_option("--outage-at", serve_args.outage_at_s, "Fault: the link goes down at this drive time (s)")
+      ->check(CLI::NonNegativeNumber);
+  serve->add_option("--outage", serve_args.outage_s, "Fault: for this many seconds")->check(CLI::NonNegativeNumber);
+  serve->add_option("--restart-at", serve_args.restart_at_s,
+                    "Fault: the robot restarts at this drive time (link down 1.5 s, then a new drive)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   rec.cameras = rec.camera_rate_hz > 0.0;
   try {
     if (app.got_subcommand(record)) return run_record(rec);
     if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed);
+    if (app.got_subcommand(serve)) return run_serve(serve_args);
   } catch (const terrascope::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -1,5 +1,6 @@
 # Debian's tinygltf is a shared library built with its stb image support (README.Debian).
 find_package(TinyGLTF REQUIRED)
+find_package(tomlplusplus REQUIRED)  # robot profiles
 
 add_library(terrascope_core
   allocator_tuning.cpp
@@ -19,7 +20,12 @@ add_library(terrascope_core
   kitti_oxts.cpp
   kitti_raw_reader.cpp
   kitti_raw_writer.cpp
+  link_faults.cpp
+  link_health.cpp
+  live_batch_assembler.cpp
+  live_source.cpp
   map_store.cpp
+  nav_datagram.cpp
   nmea.cpp
   occlusion_scene.cpp
   node_texture.cpp
@@ -35,6 +41,10 @@ add_library(terrascope_core
   pose_sanity.cpp
   registration.cpp
   registration_run.cpp
+  rmc_navigation.cpp
+  robot_link.cpp
+  robot_profile.cpp
+  robot_stream.cpp
   run_summary.cpp
   store_codec.cpp
   sim/materials.cpp
@@ -43,6 +53,7 @@ add_library(terrascope_core
   sim/sim_camera.cpp
   sim/sim_lidar.cpp
   sim/sim_rig.cpp
+  sim/sim_robot.cpp
   sim/sim_source.cpp
   sim/vehicle.cpp
   sim/world.cpp
@@ -52,6 +63,8 @@ add_library(terrascope_core
   terrain_ply.cpp
   terrain_at_time.cpp
   terrain_builder.cpp
+  socket_address.cpp
+  tcp_socket.cpp
   text_parse.cpp
   texture_eval.cpp
   texture_image.cpp
@@ -60,6 +73,7 @@ add_library(terrascope_core
   timestamp.cpp
   top_view.cpp
   velodyne_decoder.cpp
+  udp_socket.cpp
   velodyne_packet.cpp
   voxel_map.cpp
   worker_pool.cpp
@@ -69,5 +83,5 @@ target_include_directories(terrascope_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrascope_core
   PUBLIC Eigen3::Eigen opencv_core Threads::Threads
   PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json embree PkgConfig::PCAP TinyGLTF::TinyGLTF SQLite::SQLite3 PkgConfig::ZSTD
-  OpenSSL::Crypto)
+  OpenSSL::Crypto tomlplusplus::tomlplusplus)
 terrascope_set_warnings(terrascope_core)

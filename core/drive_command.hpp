@@ -9,6 +9,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <span>
@@ -25,6 +26,13 @@ struct DriveCommand {
   float angular_radps = 0.0F;  // yaw rate, counter-clockwise positive
   bool emergency_stop = false;
 };
+
+// 32 random bytes from OpenSSL's generator, for a new robot.
+std::vector<std::uint8_t> make_command_key();
+// The key file holds the raw key bytes. Reading throws IoError (naming the file) when it cannot
+// be read and ConfigError when it is empty; writing creates it readable by its owner only.
+std::vector<std::uint8_t> read_command_key(const std::filesystem::path& path);
+void write_command_key(const std::filesystem::path& path, std::span<const std::uint8_t> key);
 
 // Throws ConfigError when the key is empty.
 std::array<std::byte, kDriveCommandBytes> encode_drive_command(const DriveCommand& command,
@@ -52,6 +60,7 @@ class CommandGate {
   // emergency stop, or once the dead-man time has passed since the last valid one.
   std::optional<DriveCommand> current() const;
   const CommandGateCounts& counts() const { return counts_; }
+  bool emergency_stopped() const { return last_ && last_->emergency_stop; }
 
  private:
   std::vector<std::uint8_t> key_;

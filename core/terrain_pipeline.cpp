@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <mutex>
 #include <optional>
@@ -168,6 +169,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     error.capture();
     failed_.store(true);
     stop_.store(true);
+    source_.interrupt();
     batches.close();
     texture_work.close();
     store_work.close();
@@ -177,8 +179,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     if (storing) return store_work.push({std::move(report), std::move(*batch)});
     return !report || reports.push(std::move(*report));
   };
-  std::size_t count = source_.size();
-  if (config_.max_batches > 0) count = std::min(count, config_.max_batches);
+  const std::size_t count = config_.max_batches > 0 ? config_.max_batches : SIZE_MAX;
   const PagingConfig paging = [&] {
     PagingConfig p = storing ? config_.store->paging : PagingConfig{};
     p.node_size_m = kNodeCells * config_.terrain.mesh.cell_size_m;
@@ -189,7 +190,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
     try {
       for (std::size_t i = 0; i < count && !stop_.load(); ++i) {
         const auto t0 = Clock::now();
-        ReadBatch item{source_.read(i), 0.0};
+        std::optional<SensorBatch> batch = source_.next(i);
+        if (!batch) break;  // the end of the log, or of the live stream
+        ReadBatch item{std::move(*batch), 0.0};
         item.read_ms = ms_between(t0, Clock::now());
         if (!batches.push(std::move(item))) break;
       }

@@ -113,7 +113,10 @@ class TerrainPipeline {
   // Runs to the end of the source (or until stop()); calls `on_batch` on this thread for every
   // processed batch, in order. Rethrows the first error of a stage thread after joining both.
   PipelineTotals run(const std::function<void(const BatchReport&)>& on_batch = {});
-  void stop() { stop_.store(true); }  // from any thread
+  void stop() {  // from any thread
+    stop_.store(true);
+    source_.interrupt();
+  }
 
   // The stages' state: read it after run() returns (the terrain thread owns it meanwhile).
   const Registration& registration() const { return registration_; }

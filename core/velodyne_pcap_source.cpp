@@ -1,39 +1,19 @@
 #include "core/velodyne_pcap_source.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <numbers>
 
 #include "core/pcap_reader.hpp"
+#include "core/rmc_navigation.hpp"
 #include "core/velodyne_packet.hpp"
 
 namespace terrascope {
-namespace {
-
-// The navigation sample of a valid fix; yaw follows OXTS (0 = east, counter-clockwise).
-NavSample nav_of(const RmcFix& fix, std::int64_t stamp_ns, double yaw_rad) {
-  NavSample n;
-  n.stamp_ns = stamp_ns;
-  n.lat_deg = fix.lat_deg;
-  n.lon_deg = fix.lon_deg;
-  n.yaw_rad = yaw_rad;
-  if (std::isfinite(fix.speed_mps) && std::isfinite(fix.course_deg)) {
-    const double course = fix.course_deg * std::numbers::pi / 180.0;
-    n.vel_north_mps = fix.speed_mps * std::cos(course);
-    n.vel_east_mps = fix.speed_mps * std::sin(course);
-  }
-  n.position_mode = 1;  // a GPS fix (RMC says no more)
-  return n;
-}
-
-}  // namespace
 
 VelodynePcapSource::VelodynePcapSource(const std::filesystem::path& path, PcapSourceOptions options)
     : path_(path), options_(options), rig_(std::make_shared<RigCalibration>()) {
   PcapReader reader(path);
   VelodyneDecoder decoder(options_.decoder);
   std::size_t packet = 0;
-  double yaw = 0.0;
+  RmcNavigation rmc(options_.min_course_speed_mps);
   auto add_sweep = [&](const LidarSweep& s, std::size_t start) {
     if (!s.firings.empty()) sweeps_.push_back({s.firings.front().stamp_ns, start});
   };
@@ -50,13 +30,9 @@ VelodynePcapSource::VelodynePcapSource(const std::filesystem::path& path, PcapSo
     }
     if (d->dst_port == velodyne::kPositionPort) {
       const auto p = decode_position_packet(d->payload, diagnostics_, path.string() + ": frame " + std::to_string(d->frame));
-      if (!p || !p->fix || !p->fix->valid || !std::isfinite(p->fix->lat_deg) || !std::isfinite(p->fix->lon_deg)) continue;
-      if (std::isfinite(p->fix->speed_mps) && p->fix->speed_mps >= options_.min_course_speed_mps &&
-          std::isfinite(p->fix->course_deg)) {
-        yaw = (90.0 - p->fix->course_deg) * std::numbers::pi / 180.0;
-      }
-      const std::int64_t t = velodyne_packet_time_ns(p->timestamp_us, d->capture_ns);
-      if (nav_.empty() || t > nav_.back().stamp_ns) nav_.push_back(nav_of(*p->fix, t, yaw));
+      if (!p) continue;
+      const std::optional<NavSample> n = rmc.add(*p, d->capture_ns);
+      if (n && (nav_.empty() || n->stamp_ns > nav_.back().stamp_ns)) nav_.push_back(*n);
       continue;
     }
     for (const LidarSweep& s : decoder.push(d->payload, d->capture_ns, "frame " + std::to_string(d->frame))) {

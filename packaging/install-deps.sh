@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   # core
   libeigen3-dev libopencv-dev libembree-dev libsqlite3-dev libpcap-dev
-  libtinygltf-dev nlohmann-json3-dev libcli11-dev libssl-dev libzstd-dev
+  libtinygltf-dev nlohmann-json3-dev libcli11-dev libssl-dev libzstd-dev libtomlplusplus-dev
   # peers in the benchmarks
   libpcl-dev liboctomap-dev
   # gpu

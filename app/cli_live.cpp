@@ -1,0 +1,102 @@
+#include "app/cli_live.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "app/cli_output.hpp"
+#include "core/live_source.hpp"
+#include "core/robot_link.hpp"
+
+namespace terrascope::cli {
+namespace {
+
+std::string stream_line(const char* name, const StreamHealth& s) {
+  char line[256];
+  std::snprintf(line, sizeof line, "%-10s %8zu received, %6zu lost (%.2f %%), %6zu refused, %7.1f /s, latency %.1f ms",
+                name, s.received, s.lost, 100.0 * s.loss_fraction(), s.rejected, s.rate_hz, s.latency_ms);
+  return line;
+}
+
+nlohmann::json stream_json(const StreamHealth& s) {
+  return {{"received", s.received}, {"bytes", s.bytes},     {"lost", s.lost},
+          {"refused", s.rejected},  {"rate_hz", s.rate_hz}, {"latency_ms", std::isfinite(s.latency_ms) ? s.latency_ms : -1.0}};
+}
+
+}  // namespace
+
+CLI::App* add_live_command(CLI::App& app, LiveArgs& args) {
+  CLI::App* cmd = app.add_subcommand("live", "Connect to a robot (or terrascope-sim serve) and map its link live");
+  cmd->add_option("--connect", args.host, "The robot's address (its stream; the UDP streams come to this machine)")
+      ->required();
+  cmd->add_option("--seconds", args.seconds, "Map this many seconds of data, then stop (default: until quiet)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--idle-end", args.idle_end_s, "Stop when no batch came for this long (s; 0: never)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--wait", args.first_batch_timeout_s, "Give up when no batch came within this long (s)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--profile", args.profile_path, "The robot profile (TOML); otherwise the one the robot sends");
+  cmd->add_option("--listen", args.listen_host, "Address the UDP streams are received on");
+  cmd->add_option("--lidar-port", args.ports.lidar, "Velodyne data packets (UDP)");
+  cmd->add_option("--position-port", args.ports.position, "Velodyne position packets (UDP)");
+  cmd->add_option("--nav-port", args.ports.nav, "Navigation datagrams (UDP)");
+  cmd->add_option("--stream-port", args.ports.stream, "The robot's stream (TCP)");
+  add_terrain_options(*cmd, args.build);
+  return cmd;
+}
+
+int run_live(const LiveArgs& args) {
+  RobotLinkConfig config;
+  config.robot_host = args.host;
+  config.listen_host = args.listen_host;
+  config.ports = args.ports;
+  if (!args.profile_path.empty()) {
+    config.profile = read_robot_profile(args.profile_path);
+    config.ports = args.ports;  // the command line's ports, which default to the standard ones
+  }
+  RobotLink link(config);
+  LiveSourceOptions options;
+  options.max_data_ns = static_cast<std::int64_t>(args.seconds * 1e9);
+  options.idle_end = std::chrono::milliseconds(static_cast<std::int64_t>(args.idle_end_s * 1000));
+  options.first_batch_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(args.first_batch_timeout_s * 1000));
+  LiveSource source(link, options);
+  std::printf("live: connecting to %s (stream tcp %u), receiving on %s (lidar %u, position %u, navigation %u)\n",
+              args.host.c_str(), args.ports.stream, args.listen_host.c_str(), args.ports.lidar, args.ports.position,
+              args.ports.nav);
+  std::fflush(stdout);
+  const int rc = build_from_source(source, args.build, SourceMode::kLive, [&](const BatchReport& report) {
+    if (args.build.quiet || report.index % 50 != 49) return;
+    const LinkHealth h = link.health();
+    std::printf("link: lidar %.0f/s lost %zu, nav %.0f/s lost %zu, cameras %.1f/s, stream %s, batches dropped %zu\n",
+                h.lidar.rate_hz, h.lidar.lost, h.nav.rate_hz, h.nav.lost, h.camera.rate_hz,
+                h.stream_connected ? "up" : "down", h.batches_dropped);
+    std::fflush(stdout);
+  });
+  link.stop();
+  const LinkHealth h = link.health();
+  std::printf("link summary (%s):\n  %s\n  %s\n  %s\n  %s\n", args.host.c_str(), stream_line("lidar", h.lidar).c_str(),
+              stream_line("position", h.position).c_str(), stream_line("nav", h.nav).c_str(),
+              stream_line("cameras", h.camera).c_str());
+  std::printf("  stream connections %zu, profile %s; batches %zu handed on, %zu dropped by the link; %zu datagrams "
+              "dropped; %zu images late; %zu sweeps before the profile\n",
+              h.stream_connects, h.profile_received ? "received" : "missing", h.batches, h.batches_dropped,
+              h.datagrams_dropped, h.images_late, h.sweeps_without_profile);
+  if (!h.last_error.empty()) std::printf("  last link error: %s\n", h.last_error.c_str());
+  if (!args.build.out_dir.empty()) {
+    const nlohmann::json j = {{"lidar", stream_json(h.lidar)},
+                              {"position", stream_json(h.position)},
+                              {"nav", stream_json(h.nav)},
+                              {"camera", stream_json(h.camera)},
+                              {"stream_connects", h.stream_connects},
+                              {"batches", h.batches},
+                              {"batches_dropped", h.batches_dropped},
+                              {"datagrams_dropped", h.datagrams_dropped},
+                              {"images_late", h.images_late}};
+    write_text_file(std::filesystem::path(args.build.out_dir) / "link.json", j.dump(2) + "\n");
+  }
+  return rc;
+}
+
+}  // namespace terrascope::cli

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# The live link end to end on loopback: terrascope-sim serve streams a drive (Velodyne UDP,
+# navigation, the TCP stream with profile and JPEG frames) and `terrascope-cli live` maps it.
+#   live.sh CLI SIM OUT SCENARIO PORT_BASE
+# Scenarios:
+#   loopback  20 s, no faults: the voxel count is within 2 % of `build` on a recording of the
+#             same drive, and nothing is lost.
+#   loss      20 % of the datagrams lost: no crash, the loss shown (10–30 %), the map verifies
+#             (no duplicate voxel keys).
+#   reorder   5 % reordered, 5 % duplicated: refused and counted, the map verifies.
+#   outage    the link down for 5 s: the stream is made again by itself, mapping goes on after.
+#   restart   the robot restarts (link down 1.5 s, a new drive): reconnected, mapping goes on.
+set -euo pipefail
+cli=$1 sim=$2 out=$3 scenario=$4 base=$5
+rm -rf "$out" && mkdir -p "$out" && cd "$out"
+ports=(--lidar-port "$base" --position-port $((base + 1)) --nav-port $((base + 2)) --stream-port $((base + 3)))
+fail() { echo "FAIL ($scenario): $*" >&2; exit 1; }
+
+seconds=20 faults=() map=()
+case $scenario in
+  loopback) ;;
+  loss) faults=(--loss 0.2) map=(--map live.terrain) ;;
+  reorder) faults=(--reorder 0.05 --duplicate 0.05) map=(--map live.terrain) ;;
+  outage) faults=(--outage-at 5 --outage 5) ;;
+  restart) faults=(--restart-at 6) ;;
+  *) fail "unknown scenario" ;;
+esac
+
+# The operator's end first (it waits for the robot), then the robot.
+"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end 4 --wait 60 --out liveout --texture off -q "${map[@]}" \
+  > live.txt 2>&1 &
+live_pid=$!
+timeout 120 "$sim" serve --seconds $seconds --drive route --camera-rate 1 --key robot.key "${ports[@]}" \
+  --command-port $((base + 4)) "${faults[@]}" > serve.txt 2>&1 || fail "serve failed: $(cat serve.txt)"
+wait $live_pid || fail "live failed: $(cat live.txt)"
+cat serve.txt live.txt
+
+voxels=$(grep -oE '[0-9]+ voxels registered' live.txt | grep -oE '^[0-9]+')
+frames=$(grep -oE '[0-9]+ frames over' live.txt | grep -oE '^[0-9]+')
+connects=$(grep -oE 'stream connections [0-9]+' live.txt | grep -oE '[0-9]+$')
+lidar_line=$(grep -E '^ +lidar ' live.txt)
+received=$(echo "$lidar_line" | grep -oE '[0-9]+ received' | grep -oE '^[0-9]+')
+lost=$(echo "$lidar_line" | grep -oE '[0-9]+ lost' | grep -oE '^[0-9]+')
+refused=$(echo "$lidar_line" | grep -oE '[0-9]+ refused' | grep -oE '^[0-9]+')
+sent=$(grep -oE '[0-9]+ packets,' serve.txt | tail -1 | grep -oE '^[0-9]+')
+echo "live: $frames batches, $voxels voxels; lidar $received received, $lost lost, $refused refused; served $sent packets; $connects stream connections"
+
+case $scenario in
+  loopback)
+    [[ $lost -eq 0 && $refused -eq 0 ]] || fail "packets lost ($lost) or refused ($refused) at the default rate"
+    [[ $received -eq $sent ]] || fail "received $received of the $sent packets sent"
+    "$sim" record --seconds $seconds --camera-rate 1 --out rec > rec.txt
+    "$cli" build rec --out recout --texture off -q > build.txt 2>&1 || fail "build failed: $(cat build.txt)"
+    expected=$(grep -oE '[0-9]+ voxels registered' build.txt | grep -oE '^[0-9]+')
+    echo "recording: $expected voxels"
+    diff=$(( voxels > expected ? voxels - expected : expected - voxels ))
+    (( diff * 50 <= expected )) || fail "live $voxels voxels, the recording $expected: more than 2 % apart"
+    ;;
+  loss)
+    (( lost * 10 >= (received + lost) && lost * 10 <= 3 * (received + lost) )) ||
+      fail "20 % loss injected, $lost of $((received + lost)) counted lost"
+    grep -q 'nav .* [1-9][0-9]* lost' live.txt || fail "no navigation loss shown"
+    "$cli" verify live.terrain || fail "the map does not verify"
+    ;;
+  reorder)
+    (( refused > 0 )) || fail "duplicated and reordered packets were not refused"
+    "$cli" verify live.terrain || fail "the map does not verify"
+    ;;
+  outage|restart)
+    (( connects >= 2 )) || fail "the stream was not made again ($connects connections)"
+    # Batches after the link came back: a 20 s drive with 5 s (1.5 s) down still gives more than
+    # the 5 s (6 s) before it.
+    (( frames > 100 )) || fail "only $frames batches: mapping did not go on after the link came back"
+    ;;
+esac
+echo "PASS ($scenario)"
