@@ -290,7 +290,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   serve->add_option("--outage", serve_args.outage_s, "Fault: for this many seconds")->check(CLI::NonNegativeNumber);
   serve->add_option("--restart-at", serve_args.restart_at_s,
-                    "Fault: the robot restarts at this drive time (link down 1.5 s, then a new drive)")
+                    "Fault: the robot restarts at this drive time (its software down 1.5 s, counters from 0)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   rec.cameras = rec.camera_rate_hz > 0.0;

@@ -1,6 +1,7 @@
 #include "core/live_batch_assembler.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include "core/nav_datagram.hpp"
 #include "core/velodyne_packet.hpp"
@@ -20,6 +21,7 @@ void heard(StreamHealth& s, RateMeter& rate, std::size_t bytes, std::int64_t now
   rate.add(now_ns);
 }
 
+constexpr std::int64_t kHoldNs = 20'000'000;  // a quiet LiDAR stream releases its held packets
 constexpr std::int64_t kCameraSilenceNs = 2'000'000'000;  // a camera quiet this long is not waited for
 
 }  // namespace
@@ -30,12 +32,29 @@ LiveBatchAssembler::LiveBatchAssembler(AssemblerConfig config)
 void LiveBatchAssembler::on_lidar(std::span<const std::byte> datagram, std::int64_t receive_ns) {
   heard_first(first_heard_ns_, receive_ns);
   heard(health_.lidar, lidar_rate_, datagram.size(), receive_ns);
-  if (datagram.size() == velodyne::kDataPacketBytes) {
-    const auto us = wire::get<std::uint32_t>(datagram.data() + velodyne::kTimestampOffset);
-    if (us < velodyne::kMicrosecondsPerHour) {
-      health_.lidar.latency_ms = static_cast<double>(receive_ns - velodyne_packet_time_ns(us, receive_ns)) * 1e-6;
-    }
+  if (datagram.size() != velodyne::kDataPacketBytes) {  // the decoder says what is wrong with it
+    decode_lidar(datagram, receive_ns);
+    return;
   }
+  const auto us = wire::get<std::uint32_t>(datagram.data() + velodyne::kTimestampOffset);
+  if (us >= velodyne::kMicrosecondsPerHour) {
+    decode_lidar(datagram, receive_ns);
+    return;
+  }
+  HeldPacket p{velodyne_packet_time_ns(us, receive_ns), receive_ns, {}};
+  std::memcpy(p.bytes.data(), datagram.data(), p.bytes.size());
+  health_.lidar.latency_ms = static_cast<double>(receive_ns - p.packet_ns) * 1e-6;
+  // Back in time order, then to the decoder once enough later ones have come.
+  const auto at = std::upper_bound(held_.begin(), held_.end(), p.packet_ns,
+                                   [](std::int64_t t, const HeldPacket& h) { return t < h.packet_ns; });
+  held_.insert(at, p);
+  while (held_.size() > config_.reorder_depth) {
+    decode_lidar(held_.front().bytes, held_.front().receive_ns);
+    held_.erase(held_.begin());
+  }
+}
+
+void LiveBatchAssembler::decode_lidar(std::span<const std::byte> datagram, std::int64_t receive_ns) {
   ++packets_in_sweep_;
   for (LidarSweep& s : decoder_.push(datagram, receive_ns, "live packet " + std::to_string(health_.lidar.received))) {
     if (s.firings.empty()) continue;
@@ -173,6 +192,11 @@ SensorBatch LiveBatchAssembler::make_batch(PendingSweep p) {
 }
 
 std::vector<SensorBatch> LiveBatchAssembler::poll(std::int64_t now_ns) {
+  // Packets held for reordering go on when the stream pauses.
+  while (!held_.empty() && now_ns - held_.back().receive_ns >= kHoldNs) {
+    decode_lidar(held_.front().bytes, held_.front().receive_ns);
+    held_.erase(held_.begin());
+  }
   std::vector<SensorBatch> out;
   while (!pending_.empty() && ready(pending_.front(), now_ns)) {
     PendingSweep p = std::move(pending_.front());

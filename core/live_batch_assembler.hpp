@@ -10,6 +10,7 @@
 // the start of the link, or since the last one), the position packets' $GPRMC fixes stand in
 // (latitude, longitude, course, as in a capture; altitude and tilt as the stream last had them).
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -22,11 +23,14 @@
 #include "core/rmc_navigation.hpp"
 #include "core/sensor_batch.hpp"
 #include "core/velodyne_decoder.hpp"
+#include "core/velodyne_packet.hpp"
 
 namespace terrascope {
 
 struct AssemblerConfig {
-  VelodyneDecoderConfig decoder;
+  VelodyneDecoderConfig decoder{.max_reorder_ns = 1'000'000'000};
+  // LiDAR packets are put back in time order within this many (a reordering link), ~4 ms.
+  std::size_t reorder_depth = 8;
   std::int64_t wait_ns = 300'000'000;        // longest a complete sweep waits for navigation and images
   std::int64_t nav_margin_ns = 10'000'000;   // navigation wanted beyond each end of the sweep (as the simulator's logs)
   std::int64_t keep_nav_ns = 5'000'000'000;  // navigation history kept
@@ -68,6 +72,12 @@ class LiveBatchAssembler {
     std::uint32_t last_sequence = 0;
     bool seen = false;
   };
+  struct HeldPacket {
+    std::int64_t packet_ns;
+    std::int64_t receive_ns;
+    std::array<std::byte, velodyne::kDataPacketBytes> bytes;
+  };
+  void decode_lidar(std::span<const std::byte> datagram, std::int64_t receive_ns);
   bool ready(const PendingSweep& p, std::int64_t now_ns) const;
   SensorBatch make_batch(PendingSweep p);
   void add_nav(const NavSample& n);
@@ -77,6 +87,7 @@ class LiveBatchAssembler {
   std::shared_ptr<const RigCalibration> rig_;
   VelodyneDecoder decoder_;
   std::size_t packets_in_sweep_ = 0;
+  std::vector<HeldPacket> held_;  // in time order, at most reorder_depth
   std::deque<PendingSweep> pending_;
   std::deque<NavSample> nav_;
   std::deque<CameraImage> images_;

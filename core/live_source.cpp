@@ -35,6 +35,10 @@ std::optional<SensorBatch> LiveSource::next(std::size_t i) {
       }
       continue;
     }
+    if (!stamps_.empty() && b->stamp_ns <= stamps_.back()) {  // the sensor's time went back: not mappable after the last
+      ++out_of_order_;
+      continue;
+    }
     if (options_.max_data_ns > 0 && !stamps_.empty() && b->stamp_ns - stamps_.front() >= options_.max_data_ns) break;
     b->index = i;
     stamps_.push_back(b->stamp_ns);

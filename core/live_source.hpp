@@ -37,6 +37,9 @@ class LiveSource final : public BatchSource {
   const Diagnostics& diagnostics() const override { return diagnostics_; }
   std::optional<SensorBatch> next(std::size_t i) override;
   void interrupt() override { interrupted_.store(true); }
+  // Batches not later than the one before (the sensor's clock went back), dropped: a map's
+  // batches are in time order.
+  std::size_t batches_out_of_order() const { return out_of_order_; }
 
  private:
   RobotLink& link_;
@@ -45,6 +48,7 @@ class LiveSource final : public BatchSource {
   Diagnostics diagnostics_;
   std::atomic<bool> interrupted_{false};
   bool ended_ = false;
+  std::size_t out_of_order_ = 0;
 };
 
 }  // namespace terrascope

@@ -167,6 +167,11 @@ bool VelodyneDecoder::check_packet_time(std::int64_t packet_ns, std::int64_t per
                             " us after the previous packet, before its last firing; dropped");
       return false;
     }
+    if (gap_ns < 0 && -gap_ns <= config_.max_reorder_ns) {
+      diagnostics_.warn(WarningKind::kNonMonotonicTime,
+                        where + ": " + std::to_string(-gap_ns / 1000) + " us before the previous packet (out of order), dropped");
+      return false;
+    }
     if (gap_ns < 0) {
       diagnostics_.warn(WarningKind::kNonMonotonicTime,
                         where + ": timestamp " + std::to_string(-gap_ns / 1000) + " us before the previous packet");

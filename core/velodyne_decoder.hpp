@@ -25,6 +25,10 @@ struct VelodyneDecoderConfig {
   // A sweep is cut after this many firing sequences even without an azimuth wrap (a sensor
   // that has stopped spinning): about 1 s of either sensor.
   std::size_t max_sweep_firings = 20'000;
+  // A packet stamped up to this much before the previous one is out of order and dropped;
+  // earlier still, the sensor's time was reset (a new sweep begins). 0: every step back is a
+  // reset (captures); the live link allows 1 s.
+  std::int64_t max_reorder_ns = 0;
 };
 
 struct VelodyneDecoderStats {

@@ -84,6 +84,17 @@ add_test(NAME cli.build
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_build_out -DDATA=${TERRASCOPE_DATA_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/build.cmake)
 
+# The robot link on loopback (terrascope-sim serve → terrascope-cli live), each scenario on
+# its own ports.
+set(live_port 21100)
+foreach(scenario loopback loss reorder outage restart)
+  add_test(NAME cli.live.${scenario}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/live.sh $<TARGET_FILE:terrascope-cli> $<TARGET_FILE:terrascope-sim>
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_live_${scenario} ${scenario} ${live_port})
+  set_tests_properties(cli.live.${scenario} PROPERTIES TIMEOUT 300)
+  math(EXPR live_port "${live_port} + 10")
+endforeach()
+
 add_test(NAME cli.map
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_map_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)

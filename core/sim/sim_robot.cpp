@@ -176,112 +176,118 @@ void SimRobot::run() {
   Impl& m = *impl_;
   std::thread commands([&] { m.serve_commands(); });
   std::thread stream([&] { m.serve_stream(); });
-  LinkFaults faults(m.config.faults);
+  // Each UDP stream has its own faults (reordering happens within a stream), seeded apart.
+  auto faults_for = [&](std::uint64_t index) {
+    LinkFaultConfig f = m.config.faults;
+    f.seed = m.config.faults.seed * 4 + index;
+    return LinkFaults(f);
+  };
+  LinkFaults lidar_faults = faults_for(0), nav_faults = faults_for(1), position_faults = faults_for(2);
   const std::int64_t start_ns = m.config.clock();
   const Steady::time_point start_steady = Steady::now();
-  std::int64_t restart_due = m.config.restart_at_ns;
-  std::int64_t drive_offset_ns = 0;  // stream time at which the current drive began
-  while (!m.stop.load()) {
-    SimConfig sc = m.config.sim;
-    sc.start_stamp_ns = start_ns + drive_offset_ns;
-    sc.duration_s = std::max(0.1, m.config.sim.duration_s - static_cast<double>(drive_offset_ns) * 1e-9);
-    SimSource sim(sc);
-    bool driving = false;
-    if (m.config.drive == DriveMode::kCommands) sim.vehicle().stop();
-    std::int64_t last_nav_ns = INT64_MIN;
-    std::vector<std::uint32_t> camera_sequence(sim.rig()->cameras.size(), 0);
-    std::uint64_t nav_sequence = 0;
-    bool restarted = false;
-    for (std::size_t i = 0; i < sim.size() && !m.stop.load() && !restarted; ++i) {
-      m.steer(sim.vehicle(), driving);
-      const SensorBatch batch = sim.read(i);
-      // Everything the batch sends, in time order.
-      struct Item {
-        std::int64_t stamp_ns;
-        int kind;  // 0 packet, 1 nav, 2 position, 3 camera
-        std::size_t index;
-      };
-      std::vector<Item> items;
-      for (std::size_t k = 0; k < sim.packets().size(); ++k) items.push_back({sim.packets()[k].stamp_ns, 0, k});
-      for (std::size_t k = 0; k < batch.nav.size(); ++k) {
-        if (batch.nav[k].stamp_ns > last_nav_ns) items.push_back({batch.nav[k].stamp_ns, 1, k});
+  const std::int64_t restart_at = m.config.restart_at_ns;
+  auto restarting = [&](std::int64_t t) { return restart_at >= 0 && t >= restart_at && t < restart_at + kRestartPauseNs; };
+  SimConfig sc = m.config.sim;
+  sc.start_stamp_ns = start_ns;
+  SimSource sim(sc);
+  bool driving = false;
+  bool restarted = false;
+  if (m.config.drive == DriveMode::kCommands) sim.vehicle().stop();
+  std::int64_t last_nav_ns = INT64_MIN;
+  std::vector<std::uint32_t> camera_sequence(sim.rig()->cameras.size(), 0);
+  std::uint64_t nav_sequence = 0;
+  for (std::size_t i = 0; i < sim.size() && !m.stop.load(); ++i) {
+    m.steer(sim.vehicle(), driving);
+    const SensorBatch batch = sim.read(i);
+    // Everything the batch sends, in time order.
+    struct Item {
+      std::int64_t stamp_ns;
+      int kind;  // 0 packet, 1 nav, 2 position, 3 camera
+      std::size_t index;
+    };
+    std::vector<Item> items;
+    for (std::size_t k = 0; k < sim.packets().size(); ++k) items.push_back({sim.packets()[k].stamp_ns, 0, k});
+    for (std::size_t k = 0; k < batch.nav.size(); ++k) {
+      if (batch.nav[k].stamp_ns > last_nav_ns) items.push_back({batch.nav[k].stamp_ns, 1, k});
+    }
+    if (!batch.nav.empty()) items.push_back({batch.stamp_ns, 2, 0});
+    for (std::size_t k = 0; k < batch.images.size(); ++k) items.push_back({batch.images[k].stamp_ns, 3, k});
+    std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.stamp_ns < b.stamp_ns; });
+    for (const Item& item : items) {
+      const std::int64_t t = item.stamp_ns - start_ns;  // stream time
+      const auto due = start_steady + std::chrono::nanoseconds(t + m.config.faults.delay_ns);
+      const auto now = Steady::now();
+      if (due > now) {
+        std::this_thread::sleep_until(due);
+      } else {
+        const std::lock_guard lock(m.mutex);
+        m.stats.late_ms_max = std::max(m.stats.late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
       }
-      if (!batch.nav.empty()) items.push_back({batch.stamp_ns, 2, 0});
-      for (std::size_t k = 0; k < batch.images.size(); ++k) items.push_back({batch.images[k].stamp_ns, 3, k});
-      std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.stamp_ns < b.stamp_ns; });
-      for (const Item& item : items) {
-        const std::int64_t t = item.stamp_ns - start_ns;  // stream time
-        if (restart_due >= 0 && t >= restart_due) {
+      if (item.kind == 1) last_nav_ns = batch.nav[item.index].stamp_ns;
+      // A restart: the robot's software is down for a while (the vehicle drives on), then
+      // comes back with its counters from zero and its stream listening anew.
+      if (restarting(t)) {
+        m.link_down.store(true);
+        if (!restarted) {
           restarted = true;
+          const std::lock_guard lock(m.mutex);
+          ++m.stats.restarts;
+        }
+        nav_sequence = 0;
+        std::fill(camera_sequence.begin(), camera_sequence.end(), 0U);
+        continue;
+      }
+      m.link_down.store(lidar_faults.in_outage(t));
+      switch (item.kind) {
+        case 0:
+          m.send_udp(m.config.ports.lidar, sim.packets()[item.index].payload, lidar_faults, t);
+          break;
+        case 1: {
+          NavDatagram d;
+          d.sequence = nav_sequence++;
+          d.sample = batch.nav[item.index];
+          d.position_sigma_m = {0.02F, 0.02F, 0.04F};
+          d.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
+          m.send_udp(m.config.ports.nav, encode_nav_datagram(d), nav_faults, t);
+          {
+            const std::lock_guard lock(m.mutex);
+            ++m.stats.nav_datagrams;
+          }
+          m.steer(sim.vehicle(), driving);  // 100 Hz: the dead man acts within 10 ms
           break;
         }
-        const auto due = start_steady + std::chrono::nanoseconds(t + m.config.faults.delay_ns);
-        const auto now = Steady::now();
-        if (due > now) {
-          std::this_thread::sleep_until(due);
-        } else {
+        case 2: {
+          const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
+            return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
+          });
+          m.send_udp(m.config.ports.position, position_packet_of(*nearest, sim.vehicle().speed_mps()), position_faults, t);
           const std::lock_guard lock(m.mutex);
-          m.stats.late_ms_max = std::max(m.stats.late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
+          ++m.stats.position_packets;
+          break;
         }
-        m.link_down.store(faults.in_outage(t));
-        switch (item.kind) {
-          case 0:
-            m.send_udp(m.config.ports.lidar, sim.packets()[item.index].payload, faults, t);
-            break;
-          case 1: {
-            NavDatagram d;
-            d.sequence = nav_sequence++;
-            d.sample = batch.nav[item.index];
-            d.position_sigma_m = {0.02F, 0.02F, 0.04F};
-            d.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
-            m.send_udp(m.config.ports.nav, encode_nav_datagram(d), faults, t);
-            last_nav_ns = d.sample.stamp_ns;
-            m.steer(sim.vehicle(), driving);  // 100 Hz: the dead man acts within 10 ms
-            break;
-          }
-          case 2: {
-            const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
-              return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
-            });
-            m.send_udp(m.config.ports.position, position_packet_of(*nearest, sim.vehicle().speed_mps()), faults, t);
-            const std::lock_guard lock(m.mutex);
-            ++m.stats.position_packets;
-            break;
-          }
-          default: {
-            if (faults.in_outage(t)) break;
-            const CameraImage& image = batch.images[item.index];
-            std::vector<std::uint8_t> jpeg;
-            cv::imencode(".jpg", image.bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, m.config.jpeg_quality});
-            CameraFrame f;
-            f.camera_index = image.camera_index;
-            f.sequence = camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
-            f.stamp_ns = image.stamp_ns;
-            f.jpeg.resize(jpeg.size());
-            std::memcpy(f.jpeg.data(), jpeg.data(), jpeg.size());
-            m.queue_frame(encode_camera_frame(f));
-            const std::lock_guard lock(m.mutex);
-            ++m.stats.camera_frames;
-            break;
-          }
+        default: {
+          if (lidar_faults.in_outage(t)) break;
+          const CameraImage& image = batch.images[item.index];
+          std::vector<std::uint8_t> jpeg;
+          cv::imencode(".jpg", image.bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, m.config.jpeg_quality});
+          CameraFrame f;
+          f.camera_index = image.camera_index;
+          f.sequence = camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
+          f.stamp_ns = image.stamp_ns;
+          f.jpeg.resize(jpeg.size());
+          std::memcpy(f.jpeg.data(), jpeg.data(), jpeg.size());
+          m.queue_frame(encode_camera_frame(f));
+          const std::lock_guard lock(m.mutex);
+          ++m.stats.camera_frames;
+          break;
         }
       }
-      const std::lock_guard lock(m.mutex);
-      ++m.stats.batches;
-      m.stats.packets += sim.packets().size();
-      m.stats.nav_datagrams = nav_sequence;
-      m.stats.faults = faults.counts();
-      m.stats.speed_mps = sim.vehicle().speed_mps();
     }
-    if (!restarted) break;
-    // A restart: the link goes down, and the robot comes back driving anew, its clock going on.
-    m.link_down.store(true);
-    std::this_thread::sleep_for(std::chrono::nanoseconds(kRestartPauseNs));
-    drive_offset_ns = restart_due + kRestartPauseNs;
-    restart_due = -1;
-    m.link_down.store(false);
     const std::lock_guard lock(m.mutex);
-    ++m.stats.restarts;
+    ++m.stats.batches;
+    m.stats.packets += sim.packets().size();
+        m.stats.faults = lidar_faults.counts();
+    m.stats.speed_mps = sim.vehicle().speed_mps();
   }
   m.stop.store(true);
   m.wake.notify_all();

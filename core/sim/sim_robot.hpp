@@ -35,7 +35,9 @@ struct SimRobotConfig {
   std::vector<std::uint8_t> command_key;  // the pre-shared key (ConfigError when empty)
   std::string command_key_file;           // named in the profile it sends
   LinkFaultConfig faults;
-  std::int64_t restart_at_ns = -1;        // drive time of a restart (link down 1.5 s, drive anew); -1: none
+  // Drive time of a restart: the robot's software is down 1.5 s (nothing sent, the stream
+  // closed; the vehicle drives on), then it comes back, its sequence numbers from 0. -1: none.
+  std::int64_t restart_at_ns = -1;
   int jpeg_quality = 90;
   std::function<std::int64_t()> clock;    // real-time clock (ns since the epoch); the system's by default
 };
@@ -43,7 +45,7 @@ struct SimRobotConfig {
 struct SimRobotStats {
   std::size_t batches = 0, packets = 0, position_packets = 0, nav_datagrams = 0, camera_frames = 0;
   std::size_t stream_clients = 0, restarts = 0;
-  LinkFaultCounts faults;
+  LinkFaultCounts faults;  // of the LiDAR stream
   CommandGateCounts commands;
   std::size_t dead_man_stops = 0;
   double last_stop_delay_ms = 0.0;  // from the last valid command to the stop, at the last dead-man stop

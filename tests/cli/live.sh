@@ -16,18 +16,18 @@ rm -rf "$out" && mkdir -p "$out" && cd "$out"
 ports=(--lidar-port "$base" --position-port $((base + 1)) --nav-port $((base + 2)) --stream-port $((base + 3)))
 fail() { echo "FAIL ($scenario): $*" >&2; exit 1; }
 
-seconds=20 faults=() map=()
+seconds=20 faults=() map=() idle=4
 case $scenario in
   loopback) ;;
   loss) faults=(--loss 0.2) map=(--map live.terrain) ;;
   reorder) faults=(--reorder 0.05 --duplicate 0.05) map=(--map live.terrain) ;;
-  outage) faults=(--outage-at 5 --outage 5) ;;
+  outage) faults=(--outage-at 5 --outage 5) idle=8 ;;
   restart) faults=(--restart-at 6) ;;
   *) fail "unknown scenario" ;;
 esac
 
 # The operator's end first (it waits for the robot), then the robot.
-"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end 4 --wait 60 --out liveout --texture off -q "${map[@]}" \
+"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" \
   > live.txt 2>&1 &
 live_pid=$!
 timeout 120 "$sim" serve --seconds $seconds --drive route --camera-rate 1 --key robot.key "${ports[@]}" \
