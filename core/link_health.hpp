@@ -13,7 +13,7 @@
 
 namespace terrascope {
 
-// Events per second over the last second, in ten 100 ms buckets.
+// Events per second over the last second: the ten whole 100 ms slots before the current one.
 class RateMeter {
  public:
   void add(std::int64_t now_ns, std::size_t count = 1);
@@ -21,8 +21,8 @@ class RateMeter {
 
  private:
   static constexpr std::int64_t kBucketNs = 100'000'000;
-  std::array<std::size_t, 10> counts_{};
-  std::array<std::int64_t, 10> bucket_{};  // which 100 ms slot each count belongs to
+  std::array<std::size_t, 11> counts_{};    // ten whole slots and the one in progress
+  std::array<std::int64_t, 11> bucket_{};  // which 100 ms slot each count belongs to
 };
 
 struct StreamHealth {

@@ -177,7 +177,10 @@ SensorBatch LiveBatchAssembler::make_batch(PendingSweep p) {
   auto first = std::lower_bound(nav_.begin(), nav_.end(), first_firing - config_.nav_margin_ns,
                                 [](const NavSample& n, std::int64_t t) { return n.stamp_ns < t; });
   if (first != nav_.begin() && (first == nav_.end() || first->stamp_ns > first_firing)) --first;
-  auto last = std::upper_bound(nav_.begin(), nav_.end(), last_firing + config_.nav_margin_ns,
+  // The sweep ends one firing period after its last firing (the next sweep's first).
+  const std::size_t firings = p.sweep.firings.size();
+  const std::int64_t period = firings > 1 ? last_firing - p.sweep.firings[firings - 2].stamp_ns : 0;
+  auto last = std::upper_bound(nav_.begin(), nav_.end(), last_firing + period + config_.nav_margin_ns,
                                [](std::int64_t t, const NavSample& n) { return t < n.stamp_ns; });
   if (last != nav_.end() && (last == nav_.begin() || std::prev(last)->stamp_ns < last_firing)) ++last;
   batch.nav.assign(first, last);
