@@ -14,6 +14,7 @@
 #include "core/build_summary.hpp"
 #include "core/error.hpp"
 #include "core/kitti_raw_reader.hpp"
+#include "core/link_recording.hpp"
 #include "core/sim/drives.hpp"
 #include "core/terrain_pipeline.hpp"
 #include "core/process_memory.hpp"
@@ -80,6 +81,7 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     config.nav.attitude_sigma_rad *= args.nav_noise;
     return std::make_unique<sim::SimSource>(config);
   }
+  if (is_link_recording(args.input)) return std::make_unique<LinkRecordingSource>(args.input);
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});
 }
 
@@ -114,6 +116,9 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
 
   PipelineConfig config;
   config.mode = mode;
+  // Live, a batch the terrain stage cannot take is dropped (the receiver never waits); 2 s of
+  // batches absorb a passing lag, a lasting one still drops.
+  if (mode == SourceMode::kLive) config.queue_capacity = 20;
   config.terrain.color = !args.no_color;
   config.terrain.segmentation.method =
       args.method == "paper" ? GroundMethod::kGlobalHistogram : GroundMethod::kLocalHistogram;

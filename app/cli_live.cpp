@@ -38,6 +38,9 @@ CLI::App* add_live_command(CLI::App& app, LiveArgs& args) {
   cmd->add_option("--wait", args.first_batch_timeout_s, "Give up when no batch came within this long (s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--profile", args.profile_path, "The robot profile (TOML); otherwise the one the robot sends");
+  cmd->add_option("--record", args.record_dir,
+                  "Record everything received into this folder (profile.toml, link.pcap, stream.bin), "
+                  "which `build` and the application open as a log");
   cmd->add_option("--listen", args.listen_host, "Address the UDP streams are received on");
   cmd->add_option("--lidar-port", args.ports.lidar, "Velodyne data packets (UDP)");
   cmd->add_option("--position-port", args.ports.position, "Velodyne position packets (UDP)");
@@ -57,6 +60,11 @@ int run_live(const LiveArgs& args) {
     config.ports = args.ports;  // the command line's ports, which default to the standard ones
   }
   RobotLink link(config);
+  std::shared_ptr<LinkRecorder> recorder;
+  if (!args.record_dir.empty()) {
+    recorder = std::make_shared<LinkRecorder>(args.record_dir, config.profile);
+    link.record_to(recorder);
+  }
   LiveSourceOptions options;
   options.max_data_ns = static_cast<std::int64_t>(args.seconds * 1e9);
   options.idle_end = std::chrono::milliseconds(static_cast<std::int64_t>(args.idle_end_s * 1000));
@@ -75,6 +83,12 @@ int run_live(const LiveArgs& args) {
     std::fflush(stdout);
   });
   link.stop();
+  if (recorder) {
+    link.record_to(nullptr);
+    recorder->close();
+    std::printf("recorded %zu datagrams and %zu stream frames to %s\n", recorder->datagrams(), recorder->frames(),
+                args.record_dir.c_str());
+  }
   const LinkHealth h = link.health();
   std::printf("link summary (%s):\n  %s\n  %s\n  %s\n  %s\n", args.host.c_str(), stream_line("lidar", h.lidar).c_str(),
               stream_line("position", h.position).c_str(), stream_line("nav", h.nav).c_str(),

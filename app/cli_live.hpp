@@ -25,6 +25,7 @@ struct LiveArgs {
   double idle_end_s = 10.0;
   double first_batch_timeout_s = 30.0;
   LinkPorts ports;
+  std::string record_dir;  // record everything received here (a link recording)
 };
 
 CLI::App* add_live_command(CLI::App& app, LiveArgs& args);

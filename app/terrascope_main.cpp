@@ -1,7 +1,9 @@
-// terrascope: the operator application. With no arguments it plays the simulated robot's drive
-// (in process) so that a new user sees terrain build up within seconds; given a KITTI raw drive,
-// a simulator recording or a map file, it opens that. --screenshot makes a scripted run: play to
-// the end (and optionally scrub back to --seek), save the window as a PNG and quit.
+// terrascope: the operator application. With no arguments it starts the simulated robot on
+// loopback and connects to it, ready to drive (W/A/S/D or the arrows; Esc stops); --connect
+// drives a real robot; --sim plays a simulated drive as a log; given a KITTI raw drive, a
+// recording, a capture or a map file, it opens that. --screenshot makes a scripted run: play to
+// the end (and optionally scrub back to --seek) — or, live, run --live-seconds — save the
+// window as a PNG and quit.
 
 #include <cstdio>
 
@@ -32,7 +34,15 @@ int main(int argc, char** argv) {
   std::string input, texture = "auto", screenshot;
   double sim_seconds = 120.0, speed = 1.0, seek_s = -1.0;
   app.add_option("input", input, "A KITTI raw drive or simulator recording folder, or a map file (.terrain)");
-  app.add_option("--sim", sim_seconds, "Length of the simulated drive (the default input)")->check(CLI::PositiveNumber);
+  auto* sim_option = app.add_option("--sim", sim_seconds, "Play a simulated drive of this many seconds as a log")
+                         ->check(CLI::PositiveNumber);
+  std::string connect_host, profile, key;
+  double live_seconds = 30.0;
+  auto* connect_option = app.add_option("--connect", connect_host, "Connect to the robot at this address (live)");
+  app.add_option("--profile", profile, "With --connect: the robot profile (otherwise the robot's own)");
+  app.add_option("--key", key, "With --connect: the command key file (otherwise the profile's)");
+  app.add_option("--live-seconds", live_seconds, "Live, with --screenshot: run this long, then save")
+      ->check(CLI::PositiveNumber);
   app.add_option("--texture", texture, "Texture painter: auto, gl, cpu or off")
       ->check(CLI::IsMember({"auto", "gl", "cpu", "off"}));
   app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
@@ -88,7 +98,22 @@ int main(int argc, char** argv) {
     });
   }
   bool ok = true;
-  if (input.empty()) {
+  const bool live = input.empty() && sim_option->count() == 0;
+  if (live && !screenshot.empty()) {
+    QTimer::singleShot(static_cast<int>(live_seconds * 1000), &window, [&window, screenshot] {
+      const bool saved = window.grab().save(QString::fromStdString(screenshot));
+      print_shown(window);
+      QApplication::exit(saved ? 0 : 1);
+    });
+  }
+  if (live) {
+    terrascope::ui::RobotConnectionOptions o;
+    o.simulated = connect_option->count() == 0;
+    if (!o.simulated) o.host = connect_host;
+    o.profile = profile;
+    o.key_file = key;
+    ok = window.connect_robot(o);
+  } else if (input.empty()) {
     window.open_simulator(sim_seconds, options);
   } else {
     ok = window.open_log(QString::fromStdString(input), options);

@@ -7,6 +7,7 @@ add_library(terrascope_core
   batch_source.hpp
   build_summary.cpp
   calibration.cpp
+  command_sender.cpp
   drive_command.cpp
   error.cpp
   flag_map.cpp
@@ -22,6 +23,7 @@ add_library(terrascope_core
   kitti_raw_writer.cpp
   link_faults.cpp
   link_health.cpp
+  link_recording.cpp
   live_batch_assembler.cpp
   live_source.cpp
   map_store.cpp

@@ -6,6 +6,11 @@ LiveSource::LiveSource(RobotLink& link, LiveSourceOptions options) : link_(link)
   if (!options_.clock) options_.clock = [] { return std::chrono::steady_clock::now(); };
 }
 
+LiveSource::LiveSource(std::shared_ptr<RobotLink> link, LiveSourceOptions options)
+    : LiveSource(*link, std::move(options)) {
+  owned_ = std::move(link);
+}
+
 SensorBatch LiveSource::read(std::size_t i) {
   throw Error(name() + ": batch " + std::to_string(i) + " has gone by; a live source cannot go back");
 }

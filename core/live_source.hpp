@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "core/batch_source.hpp"
@@ -28,6 +29,8 @@ struct LiveSourceOptions {
 class LiveSource final : public BatchSource {
  public:
   LiveSource(RobotLink& link, LiveSourceOptions options = {});
+  // Keeps the link alive as long as the source (the application shares it with its panels).
+  LiveSource(std::shared_ptr<RobotLink> link, LiveSourceOptions options = {});
 
   std::string name() const override { return "live " + link_.config().robot_host; }
   std::size_t size() const override { return stamps_.size(); }
@@ -42,6 +45,7 @@ class LiveSource final : public BatchSource {
   std::size_t batches_out_of_order() const { return out_of_order_; }
 
  private:
+  std::shared_ptr<RobotLink> owned_;
   RobotLink& link_;
   LiveSourceOptions options_;
   std::vector<std::int64_t> stamps_;

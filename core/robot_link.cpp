@@ -64,7 +64,7 @@ void RobotLink::receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind) {
     if (!n) continue;
     d.receive_ns = now();
     d.size = static_cast<std::uint16_t>(*n);
-    if (config_.on_raw) config_.on_raw(port, d.receive_ns, std::span(d.bytes).first(*n));
+    if (const auto recorder = recorder_.load()) recorder->datagram(port, d.receive_ns, std::span(d.bytes).first(*n));
     {
       const std::lock_guard lock(mutex_);
       if (datagrams_.size() >= config_.max_datagrams_waiting) {
@@ -110,10 +110,14 @@ void RobotLink::receive_stream() {
         if (!n) throw IoError(robot.text() + ": the robot closed the stream");
         if (*n == 0) continue;
         const std::int64_t t = now();
-        if (config_.on_raw) config_.on_raw(config_.ports.stream, t, std::span(buffer).first(*n));
         reader.feed(std::span(buffer).first(*n));
         while (std::optional<StreamFrame> frame = reader.next()) {
+          if (const auto recorder = recorder_.load()) recorder->frame(*frame);
           if (frame->type == StreamFrameType::kProfile) {
+            {
+              const std::lock_guard lock(mutex_);
+              profile_frame_ = *frame;
+            }
             if (config_.profile) continue;  // the operator's own profile wins
             const std::string_view text(reinterpret_cast<const char*>(frame->payload.data()), frame->payload.size());
             RobotProfile p = parse_robot_profile(text, "the robot's profile (" + robot.text() + ")");
@@ -195,6 +199,14 @@ void RobotLink::assemble() {
       batches_.push(std::move(b));
     }
   }
+}
+
+void RobotLink::record_to(std::shared_ptr<LinkRecorder> recorder) {
+  if (recorder) {
+    const std::lock_guard lock(mutex_);
+    if (profile_frame_) recorder->frame(*profile_frame_);
+  }
+  recorder_.store(std::move(recorder));
 }
 
 std::optional<SensorBatch> RobotLink::next_batch(std::chrono::milliseconds timeout) {

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/bounded_queue.hpp"
+#include "core/link_recording.hpp"
 #include "core/live_batch_assembler.hpp"
 #include "core/robot_profile.hpp"
 #include "core/udp_socket.hpp"
@@ -39,8 +40,6 @@ struct RobotLinkConfig {
   std::chrono::milliseconds reconnect_period{500};
   std::size_t receive_buffer_bytes = 8U << 20;
   std::function<std::int64_t()> clock;  // receive time, ns; the system's real-time clock by default
-  // Called on a receiving thread with every datagram or stream frame as received (recording).
-  std::function<void(std::uint16_t port, std::int64_t receive_ns, std::span<const std::byte>)> on_raw;
 };
 
 class RobotLink {
@@ -54,6 +53,11 @@ class RobotLink {
   // The next assembled batch, waiting at most `timeout`; nothing on timeout or after stop().
   std::optional<SensorBatch> next_batch(std::chrono::milliseconds timeout);
   void stop();
+
+  // Records everything received from now on into `recorder` (nothing: stop recording). The
+  // robot's profile frame is written first, so a recording started mid-session is complete.
+  void record_to(std::shared_ptr<LinkRecorder> recorder);
+  bool recording() const { return recorder_.load() != nullptr; }
 
   LinkHealth health() const;
   std::optional<RobotProfile> profile() const;  // given, or received on the stream
@@ -99,6 +103,8 @@ class RobotLink {
   std::size_t batches_out_ = 0;
   mutable std::mutex assembler_mutex_;  // the assembler thread works under it; health() reads under it
   std::vector<std::unique_ptr<UdpSocket>> sockets_;
+  std::atomic<std::shared_ptr<LinkRecorder>> recorder_;
+  std::optional<StreamFrame> profile_frame_;  // the last one received (under mutex_)
   std::vector<std::thread> threads_;
 };
 

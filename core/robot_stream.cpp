@@ -23,6 +23,12 @@ std::vector<std::byte> frame_of(StreamFrameType type, std::size_t payload_bytes)
 
 }  // namespace
 
+std::vector<std::byte> encode_stream_frame(StreamFrameType type, std::span<const std::byte> payload) {
+  std::vector<std::byte> out = frame_of(type, payload.size());
+  std::memcpy(out.data() + kStreamHeaderBytes, payload.data(), payload.size());
+  return out;
+}
+
 std::vector<std::byte> encode_profile_frame(std::string_view profile_toml) {
   std::vector<std::byte> out = frame_of(StreamFrameType::kProfile, profile_toml.size());
   std::memcpy(out.data() + kStreamHeaderBytes, profile_toml.data(), profile_toml.size());

@@ -33,6 +33,7 @@ struct CameraFrame {
   std::vector<std::byte> jpeg;
 };
 
+std::vector<std::byte> encode_stream_frame(StreamFrameType type, std::span<const std::byte> payload);
 std::vector<std::byte> encode_profile_frame(std::string_view profile_toml);
 std::vector<std::byte> encode_camera_frame(const CameraFrame& frame);
 

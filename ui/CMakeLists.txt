@@ -11,7 +11,9 @@ add_library(terrascope_ui
   playback_session.cpp playback_session.hpp
   telemetry_panel.cpp telemetry_panel.hpp
   camera_panel.cpp camera_panel.hpp
-  stats_panel.cpp stats_panel.hpp)
+  stats_panel.cpp stats_panel.hpp
+  link_panel.cpp link_panel.hpp
+  robot_connection.cpp robot_connection.hpp)
 add_library(terrascope::ui ALIAS terrascope_ui)
 target_link_libraries(terrascope_ui PUBLIC terrascope_core terrascope_gpu Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Charts
   ${VTK_LIBRARIES})

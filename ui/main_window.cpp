@@ -5,6 +5,11 @@
 #include <cstdio>
 
 #include <QAction>
+#include <QCheckBox>
+#include <QDialog>
+#include <QDialogButtonBox>
+#include <QFormLayout>
+#include <QLineEdit>
 #include <QActionGroup>
 #include <QApplication>
 #include <QCloseEvent>
@@ -28,6 +33,8 @@
 #include <vtkCellPicker.h>
 #include <vtkRenderer.h>
 
+#include "core/link_recording.hpp"
+#include "core/live_source.hpp"
 #include "core/kitti_raw_reader.hpp"
 #include "core/map_store.hpp"
 #include "core/terrain_exports.hpp"
@@ -72,6 +79,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   build_docks();
   build_transport();
   build_menus();
+  qApp->installEventFilter(this);
 
   mode_label_ = new QLabel(tr("No log open"), this);
   fps_label_ = new QLabel(this);
@@ -100,8 +108,11 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
 }
 
 MainWindow::~MainWindow() {
+  qApp->removeEventFilter(this);
   if (export_thread_.joinable()) export_thread_.join();
   session_.reset();  // joins its threads before the map file goes
+  link_panel_->set_connection(nullptr);
+  connection_.reset();
   if (!temp_map_.empty()) remove_map_files(temp_map_);
 }
 
@@ -119,6 +130,9 @@ void MainWindow::build_docks() {
   dock(tr("Telemetry"), QStringLiteral("telemetry"), telemetry_, Qt::RightDockWidgetArea);
   QDockWidget* camera_dock = dock(tr("Cameras"), QStringLiteral("cameras"), cameras_, Qt::BottomDockWidgetArea);
   QDockWidget* stats_dock = dock(tr("Statistics"), QStringLiteral("statistics"), stats_, Qt::BottomDockWidgetArea);
+  link_panel_ = new LinkPanel(this);
+  link_dock_ = dock(tr("Robot link"), QStringLiteral("robot_link"), link_panel_, Qt::RightDockWidgetArea);
+  tabifyDockWidget(findChild<QDockWidget*>(QStringLiteral("telemetry")), link_dock_);
   splitDockWidget(camera_dock, stats_dock, Qt::Horizontal);
   resizeDocks({camera_dock, stats_dock}, {640, 640}, Qt::Horizontal);
   resizeDocks({camera_dock}, {230}, Qt::Vertical);
@@ -200,9 +214,11 @@ void MainWindow::build_menus() {
   QAction* sim = file->addAction(tr("&Simulated drive"));
   sim->setShortcut(Qt::CTRL | Qt::Key_N);
   connect(sim, &QAction::triggered, this, [this] { open_simulator(120.0); });
-  QAction* connect_robot = file->addAction(tr("&Connect to robot…"));
-  connect_robot->setEnabled(false);
-  connect_robot->setToolTip(tr("The robot link is not built yet"));
+  QAction* connect_action = file->addAction(tr("&Connect to robot…"));
+  connect_action->setShortcut(Qt::CTRL | Qt::Key_K);
+  connect(connect_action, &QAction::triggered, this, &MainWindow::connect_dialog);
+  QAction* simulated_robot = file->addAction(tr("Drive the simulated &robot"));
+  connect(simulated_robot, &QAction::triggered, this, [this] { MainWindow::connect_robot({.simulated = true}); });
   QAction* exp = file->addAction(tr("&Export…"));
   exp->setShortcut(Qt::CTRL | Qt::Key_E);
   connect(exp, &QAction::triggered, this, &MainWindow::export_map);
@@ -310,6 +326,87 @@ void MainWindow::keyPressEvent(QKeyEvent* e) {
   QMainWindow::keyPressEvent(e);
 }
 
+bool MainWindow::eventFilter(QObject* watched, QEvent* e) {
+  if (connection_ && isActiveWindow() && (e->type() == QEvent::KeyPress || e->type() == QEvent::KeyRelease)) {
+    auto* k = static_cast<QKeyEvent*>(e);
+    if (k->modifiers() == Qt::NoModifier && LinkPanel::is_drive_key(k->key())) {
+      if (!k->isAutoRepeat()) link_panel_->drive_key(k->key(), e->type() == QEvent::KeyPress);
+      return true;
+    }
+  }
+  return QMainWindow::eventFilter(watched, e);
+}
+
+void MainWindow::end_live() {
+  // The old live session and its link go before a new one binds the same ports.
+  if (!connection_) return;
+  link_panel_->set_connection(nullptr);
+  if (session_ && session_->info().live) session_.reset();
+  connection_.reset();
+}
+
+bool MainWindow::connect_robot(const RobotConnectionOptions& options) {
+  end_live();
+  std::unique_ptr<RobotConnection> c;
+  try {
+    c = std::make_unique<RobotConnection>(options);
+  } catch (const std::exception& e) {
+    report_error(tr("Connect to robot"), QString::fromStdString(e.what()));
+    return false;
+  }
+  const std::shared_ptr<RobotLink> link = c->link();
+  const std::string what = c->description();
+  SourceFactory open = [link, what](const SourceProgress&) -> std::unique_ptr<BatchSource> {
+    // The robot's profile (its sensors) comes first on its stream: the session needs it.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+    while (!link->rig()) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        const LinkHealth h = link->health();
+        throw IoError("no robot profile from " + what + " within 15 s" + (h.last_error.empty() ? "" : ": " + h.last_error));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return std::make_unique<LiveSource>(link, LiveSourceOptions{});
+  };
+  SessionOptions so{.texture = "auto", .autoplay = true, .speed = 1.0, .live = true};
+  connection_ = std::move(c);
+  link_panel_->set_connection(connection_.get());
+  link_dock_->raise();
+  adopt(std::make_unique<PlaybackSession>(open, SourceFactory{}, session_map_path(QStringLiteral("live")), so),
+        tr("Live: %1").arg(QString::fromStdString(what)), QString());
+  return true;
+}
+
+void MainWindow::connect_dialog() {
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Connect to robot"));
+  auto* form = new QFormLayout(&dialog);
+  auto* host = new QLineEdit(QStringLiteral("127.0.0.1"), &dialog);
+  auto* profile = new QLineEdit(&dialog);
+  profile->setPlaceholderText(tr("optional: the robot sends its own"));
+  auto* key = new QLineEdit(&dialog);
+  key->setPlaceholderText(tr("optional: the profile names it; none: view only"));
+  auto* simulated = new QCheckBox(tr("Start the simulated robot on this machine instead"), &dialog);
+  form->addRow(tr("Robot address"), host);
+  form->addRow(tr("Robot profile (TOML)"), profile);
+  form->addRow(tr("Command key file"), key);
+  form->addRow(simulated);
+  form->addRow(new QLabel(tr("Ports: LiDAR 2368, position 8308, navigation 8310 (UDP, here); stream 8311 (TCP) and "
+                             "commands 8312 (UDP) on the robot. docs/robot-link.md"),
+                          &dialog));
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &dialog);
+  form->addRow(buttons);
+  connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+  connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  if (dialog.exec() != QDialog::Accepted) return;
+  RobotConnectionOptions o;
+  o.host = host->text().trimmed().toStdString();
+  o.profile = profile->text().trimmed().toStdString();
+  o.key_file = key->text().trimmed().toStdString();
+  o.simulated = simulated->isChecked();
+  connect_robot(o);
+}
+
 std::filesystem::path MainWindow::session_map_path(const QString& name) const {
   const QString dir = QStandardPaths::writableLocation(QStandardPaths::CacheLocation) + QStringLiteral("/sessions");
   QDir().mkpath(dir);
@@ -341,12 +438,20 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
       return true;
     }
     report_error(tr("Open log"), tr("%1: not a log Terrascope plays (a KITTI raw drive folder, a simulator recording, "
-                                    "a Velodyne .pcap or a .terrain map).")
+                                    "a robot link recording, a Velodyne .pcap or a .terrain map).")
                                      .arg(path));
     return false;
   }
   // A quick look before the old session goes: the reader checks the rest on its thread.
   const QDir dir(path);
+  if (is_link_recording(path.toStdString())) {
+    const std::filesystem::path folder = path.toStdString();
+    SourceFactory open = [folder](const SourceProgress&) { return std::make_unique<LinkRecordingSource>(folder); };
+    SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
+    adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so),
+          tr("Playback: %1 (robot link recording)").arg(fi.fileName()), fi.absoluteFilePath());
+    return true;
+  }
   if (!dir.exists(QStringLiteral("velodyne_points")) && !dir.exists(QStringLiteral("oxts"))) {
     report_error(tr("Open log"), tr("%1 is not a log: a KITTI raw drive folder (or a simulator recording) has "
                                     "velodyne_points/ and oxts/.")
@@ -627,9 +732,10 @@ void MainWindow::past_tick() {
 void MainWindow::update_transport() {
   const bool open = session_ != nullptr;
   const bool view_only = open && session_->info().view_only;
-  play_->setEnabled(open);
-  step_->setEnabled(open && !view_only);
-  speed_->setEnabled(open);
+  const bool live = open && session_->info().live;  // the robot sets the pace
+  play_->setEnabled(open && !live);
+  step_->setEnabled(open && !view_only && !live);
+  speed_->setEnabled(open && !live);
   timeline_->setEnabled(open);
   live_->setEnabled(open);
   play_->setText(open && playing() ? tr("Pause") : tr("Play"));
@@ -639,7 +745,10 @@ void MainWindow::update_transport() {
   }
   const SessionInfo& info = session_->info();
   const double t = seconds_between(info.begin_ns, shown_time_ns_ > 0 ? shown_time_ns_ : info.begin_ns);
-  const double total = seconds_between(info.begin_ns, info.end_ns);
+  // Live, the session's end is its newest batch.
+  const std::int64_t end_ns = info.live ? std::max(info.begin_ns, session_->processed_ns()) : info.end_ns;
+  const double total = seconds_between(info.begin_ns, end_ns);
+  if (info.live && !slider_dragging_) timeline_->setRange(0, static_cast<int>(total * 1e3));
   if (!slider_dragging_) timeline_->setValue(static_cast<int>(t * 1e3));
   const double processed = session_->processed_ns() > info.begin_ns ? seconds_between(info.begin_ns, session_->processed_ns()) : 0.0;
   time_label_->setText(tr("%1 / %2 s (mapped %3)%4")

@@ -16,12 +16,15 @@
 #include <QMainWindow>
 #include <QStringList>
 
+#include "ui/link_panel.hpp"
 #include "ui/playback_session.hpp"
+#include "ui/robot_connection.hpp"
 #include "ui/terrain_scene.hpp"
 
 class QAction;
 class QActionGroup;
 class QComboBox;
+class QDockWidget;
 class QLabel;
 class QMenu;
 class QProgressBar;
@@ -53,6 +56,11 @@ class MainWindow : public QMainWindow {
   bool open_log(const QString& path, const OpenOptions& options = {});
   bool open_map(const QString& path);
   void open_simulator(double seconds, const OpenOptions& options = {});
+  // Live teleoperation: connects to the robot (or starts the simulated one on loopback: the
+  // embedded default) and maps what it sends; false (after a message) when it cannot.
+  bool connect_robot(const RobotConnectionOptions& options);
+  RobotConnection* connection() const { return connection_.get(); }
+  LinkPanel* link_panel() const { return link_panel_; }
 
   PlaybackSession* session() const { return session_.get(); }
   TerrainScene* scene() const { return scene_.get(); }
@@ -88,6 +96,7 @@ class MainWindow : public QMainWindow {
  protected:
   void closeEvent(QCloseEvent* e) override;
   void keyPressEvent(QKeyEvent* e) override;
+  bool eventFilter(QObject* watched, QEvent* e) override;  // drive keys, wherever the focus is
 
  private:
   void build_menus();
@@ -110,6 +119,8 @@ class MainWindow : public QMainWindow {
   void rebuild_recent_menu();
   void open_dialog_log();
   void open_dialog_map();
+  void connect_dialog();
+  void end_live();
   void export_map();
   void toggle_measure(bool on);
   void measure_click(int x, int y);
@@ -121,6 +132,9 @@ class MainWindow : public QMainWindow {
   TelemetryPanel* telemetry_ = nullptr;
   CameraPanel* cameras_ = nullptr;
   StatsPanel* stats_ = nullptr;
+  LinkPanel* link_panel_ = nullptr;
+  QDockWidget* link_dock_ = nullptr;
+  std::unique_ptr<RobotConnection> connection_;  // a live session's link (after session_ in destruction)
   QAction* play_ = nullptr;
   QAction* step_ = nullptr;
   QAction* live_ = nullptr;

@@ -48,6 +48,8 @@ PlaybackSession::~PlaybackSession() {
   }
   query_wanted_.notify_all();
   pacer_.stop();  // the pipeline's next report stops it
+  quitting_live_.store(true);
+  if (BatchSource* s = source_raw_.load()) s->interrupt();  // a live source waiting for the link
   if (pipeline_thread_.joinable()) pipeline_thread_.join();
   if (query_thread_.joinable()) query_thread_.join();
 }
@@ -130,17 +132,23 @@ void PlaybackSession::run_pipeline() {
       reported = f;
       QMetaObject::invokeMethod(this, [this, f] { emit indexing(f); }, Qt::QueuedConnection);
     });
+    source_raw_.store(source_.get());
+    if (quitting_live_.load()) source_->interrupt();
     info_.name = QString::fromStdString(source_->name());
+    info_.live = options_.live;
     info_.batches = source_->size();
-    if (info_.batches == 0) throw Error(source_->name() + ": the log has no batches");
-    info_.begin_ns = source_->stamp_ns(0);
-    info_.end_ns = source_->stamp_ns(info_.batches - 1);
+    if (info_.batches == 0 && !info_.live) throw Error(source_->name() + ": the log has no batches");
+    if (!info_.live) {
+      info_.begin_ns = source_->stamp_ns(0);
+      info_.end_ns = source_->stamp_ns(info_.batches - 1);
+    }
     info_.rig = source_->rig();
     info_.has_images = info_.rig && !info_.rig->cameras.empty();
-    QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
+    if (!info_.live) QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
 
     PipelineConfig config;
     config.deltas = true;
+    config.mode = info_.live ? SourceMode::kLive : SourceMode::kLog;
     config.terrain.color = options_.texture != "off" || info_.has_images;
     if (options_.texture != "off" && info_.has_images) {
       if (const auto backend = gpu::parse_texture_backend(options_.texture)) {
@@ -158,7 +166,16 @@ void PlaybackSession::run_pipeline() {
     if (options_.autoplay) pacer_.play();
 
     const PipelineTotals totals = pipeline_->run([this](const BatchReport& r) {
-      if (!pacer_.wait_until_due(r.stamp_ns)) {
+      if (info_.live) {
+        if (quitting_live_.load()) {
+          pipeline_->stop();
+          return;
+        }
+        if (processed_ns_.load() == INT64_MIN) {  // the first batch: now the session has a start
+          info_.begin_ns = info_.end_ns = r.stamp_ns;
+          QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
+        }
+      } else if (!pacer_.wait_until_due(r.stamp_ns)) {
         pipeline_->stop();
         return;
       }

@@ -39,6 +39,9 @@ struct SessionOptions {
   std::string texture = "auto";  // cpu | gl | auto | off
   bool autoplay = true;
   double speed = 1.0;
+  // A live source (the robot link): no pacing (batches come as they are received), the pipeline
+  // in live mode (drops the oldest batch when it lags), opened() once the first batch is in.
+  bool live = false;
 };
 
 // A batch the pipeline finished, for the view, the docks and the plots.
@@ -62,6 +65,7 @@ struct PastView {
 struct SessionInfo {
   QString name;
   bool view_only = false;  // a map file opened alone
+  bool live = false;       // the robot link: end_ns is processed_ns(), growing
   bool has_images = true;
   std::int64_t begin_ns = 0, end_ns = 0;
   std::size_t batches = 0;
@@ -137,6 +141,8 @@ class PlaybackSession : public QObject {
   std::atomic<std::int64_t> processed_ns_{INT64_MIN};
   std::atomic<std::int64_t> seek_target_ns_{INT64_MIN};
   std::atomic<bool> finished_{false};
+  std::atomic<bool> quitting_live_{false};
+  std::atomic<BatchSource*> source_raw_{nullptr};
   std::atomic<bool> durable_any_{false};
   std::size_t voxels_total_ = 0;  // the pipeline thread's running count
   bool viewing_past_ = false;     // UI thread

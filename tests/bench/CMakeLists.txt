@@ -59,3 +59,9 @@ if(TERRASCOPE_BUILD_UI)
   set_tests_properties(bench.render_smoke PROPERTIES PASS_REGULAR_EXPRESSION "render/color_mesh"
     FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
 endif()
+
+add_executable(terrascope_bench_link bench_link.cpp)
+target_link_libraries(terrascope_bench_link PRIVATE terrascope_core benchmark::benchmark)
+terrascope_set_warnings(terrascope_bench_link)
+add_test(NAME bench.link_smoke COMMAND terrascope_bench_link --benchmark_filter=times/10 --benchmark_min_time=0.01)
+set_tests_properties(bench.link_smoke PROPERTIES PASS_REGULAR_EXPRESSION "link/receive_hdl32e_times/10")

@@ -4,7 +4,7 @@
 #   live.sh CLI SIM OUT SCENARIO PORT_BASE
 # Scenarios:
 #   loopback  20 s, no faults: the voxel count is within 2 % of `build` on a recording of the
-#             same drive, and nothing is lost.
+#             same drive, and nothing is lost; what live recorded (--record) maps alike.
 #   loss      20 % of the datagrams lost: no crash, the loss shown (10–30 %), the map verifies
 #             (no duplicate voxel keys).
 #   reorder   5 % reordered, 5 % duplicated: refused and counted, the map verifies.
@@ -16,9 +16,9 @@ rm -rf "$out" && mkdir -p "$out" && cd "$out"
 ports=(--lidar-port "$base" --position-port $((base + 1)) --nav-port $((base + 2)) --stream-port $((base + 3)))
 fail() { echo "FAIL ($scenario): $*" >&2; exit 1; }
 
-seconds=20 faults=() map=() idle=4
+seconds=20 faults=() map=() idle=4 record=()
 case $scenario in
-  loopback) ;;
+  loopback) record=(--record linkrec) ;;
   loss) faults=(--loss 0.2) map=(--map live.terrain) ;;
   reorder) faults=(--reorder 0.05 --duplicate 0.05) map=(--map live.terrain) ;;
   outage) faults=(--outage-at 5 --outage 5) idle=8 ;;
@@ -27,7 +27,7 @@ case $scenario in
 esac
 
 # The operator's end first (it waits for the robot), then the robot.
-"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" \
+"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
   > live.txt 2>&1 &
 live_pid=$!
 timeout 120 "$sim" serve --seconds $seconds --drive route --camera-rate 1 --key robot.key "${ports[@]}" \
@@ -55,6 +55,19 @@ case $scenario in
     echo "recording: $expected voxels"
     diff=$(( voxels > expected ? voxels - expected : expected - voxels ))
     (( diff * 50 <= expected )) || fail "live $voxels voxels, the recording $expected: more than 2 % apart"
+    # What the live session recorded plays back as it mapped live.
+    "$cli" build linkrec --out linkrecout --texture off -q > replay.txt 2>&1 || fail "build of the link recording: $(cat replay.txt)"
+    replayed=$(grep -oE '[0-9]+ voxels registered' replay.txt | grep -oE '^[0-9]+')
+    echo "link recording played back: $replayed voxels"
+    # Exactly, unless the live pipeline dropped batches it could not keep up with (the recording
+    # has them all).
+    dropped=$(grep -oE 'dropped [0-9]+, empty' live.txt | grep -oE '[0-9]+')
+    if (( dropped == 0 )); then
+      [[ $replayed -eq $voxels ]] || fail "the link recording maps to $replayed voxels, live mapped $voxels"
+    else
+      (( replayed >= voxels )) || fail "the link recording maps to $replayed voxels, fewer than live's $voxels"
+      echo "(live dropped $dropped batches)"
+    fi
     ;;
   loss)
     (( lost * 10 >= (received + lost) && lost * 10 <= 3 * (received + lost) )) ||

@@ -3,7 +3,7 @@
 # test suite runs each on its seed corpus and then on 20,000 mutations of it (a brief,
 # seeded fuzzing run: see replay_main.cpp).
 set(TERRASCOPE_FUZZ_MUTATIONS 20000 CACHE STRING "Mutated inputs per fuzz target in the test suite")
-foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap)
+foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap nav_datagram robot_stream drive_command)
   if(TERRASCOPE_BUILD_FUZZERS)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -1,18 +1,20 @@
 // The live link's receiving end: the batch assembler fed by hand with the simulator's own
 // packets and navigation (it must give back the simulator's batches, also when the link
 // reorders and duplicates packets), its waiting rules on injected times, the $GPRMC stand-in,
-// camera frames; then the RobotLink and the simulated robot on loopback sockets — the robot's
+// camera frames, recordings; then the RobotLink and the simulated robot on loopback sockets — the robot's
 // command gate refusing forged, replayed, stale and out-of-order commands, and its dead man.
 
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/drive_command.hpp"
+#include "core/link_recording.hpp"
 #include "core/live_batch_assembler.hpp"
 #include "core/nav_datagram.hpp"
 #include "core/robot_link.hpp"
@@ -22,6 +24,7 @@
 #include "core/tcp_socket.hpp"
 #include "core/udp_socket.hpp"
 #include "core/velodyne_packet.hpp"
+#include "core/velodyne_pcap_source.hpp"
 
 namespace terrascope {
 namespace {
@@ -229,6 +232,55 @@ TEST(LiveBatchAssembler, ImagesGoWithTheSweepTheyFallInAndLateOnesAreCounted) {
   a.on_camera({.camera_index = 0, .stamp_ns = want[0].stamp_ns, .bgr = cv::Mat(4, 4, CV_8UC3)}, 1, 100, sent.back().t);
   EXPECT_EQ(a.health(sent.back().t).images_late, 1U);
   EXPECT_EQ(a.health(sent.back().t).camera.received, 2U);
+}
+
+TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
+  sim::SimSource s(short_drive(1.5));
+  std::vector<SensorBatch> want;
+  const std::vector<Sent> sent = what_the_robot_sends(s, want);
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / "terrascope_link_recording";
+  std::filesystem::remove_all(folder);
+  RobotProfile profile;
+  profile.rig_imu = *s.rig();
+  {
+    LinkRecorder recorder(folder, profile);
+    for (const Sent& x : sent) recorder.datagram(x.kind == 0 ? profile.ports.lidar : profile.ports.nav, x.t + 2 * kMs, x.bytes);
+    CameraFrame f{.camera_index = 1, .sequence = 0, .stamp_ns = want[3].stamp_ns + 20 * kMs, .jpeg = {}};
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", cv::Mat(493, 659, CV_8UC3, cv::Scalar(0, 128, 255)), jpeg);
+    for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
+    const auto bytes = encode_camera_frame(f);
+    RobotStreamReader r;
+    r.feed(bytes);
+    recorder.frame(*r.next());
+    recorder.close();
+    EXPECT_EQ(recorder.datagrams(), sent.size());
+    EXPECT_EQ(recorder.frames(), 1U);
+  }
+  ASSERT_TRUE(is_link_recording(folder));
+  LinkRecordingSource source(folder);
+  // Every sweep, the last one too (the end of the recording completes it).
+  ASSERT_EQ(source.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const SensorBatch b = source.read(i);
+    EXPECT_EQ(b.stamp_ns, want[i].stamp_ns);
+    EXPECT_EQ(b.lidar.points.size(), want[i].lidar.points.size());
+    if (i + 1 < want.size()) {
+      EXPECT_EQ(b.nav.size(), want[i].nav.size()) << "batch " << i;
+    }
+    EXPECT_EQ(b.images.size(), i == 3 ? 1U : 0U) << "batch " << i;
+    if (i == 3 && !b.images.empty()) {
+      EXPECT_EQ(b.images[0].bgr.cols, 659);
+    }
+  }
+  EXPECT_EQ(source.read(2).stamp_ns, want[2].stamp_ns);  // backwards: replayed from the start
+  // The LiDAR part is a capture like any other. A capture's reader keeps its tail as a sweep
+  // too: here the first packet of the rotation after the last (the simulator's last batch
+  // brought it along).
+  VelodynePcapSource capture(folder / "link.pcap");
+  ASSERT_EQ(capture.size(), want.size() + 1);
+  EXPECT_EQ(capture.stamp_ns(5), want[5].lidar.firings.front().stamp_ns);
+  std::filesystem::remove_all(folder);
 }
 
 TEST(UdpSocket, TimesOutAndNamesATakenPort) {

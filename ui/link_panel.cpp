@@ -1,0 +1,176 @@
+#include "ui/link_panel.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <QGridLayout>
+#include <QLabel>
+#include <QPushButton>
+#include <QTimer>
+#include <QVBoxLayout>
+
+#include "ui/robot_connection.hpp"
+
+namespace terrascope::ui {
+namespace {
+
+QString stream_row(const char* name, const StreamHealth& s, std::int64_t now_ns) {
+  const QString seen = s.last_seen_ns == 0 ? QStringLiteral("never")
+                                           : QStringLiteral("%1 s ago").arg(static_cast<double>(now_ns - s.last_seen_ns) * 1e-9, 0, 'f', 1);
+  const QString latency = std::isfinite(s.latency_ms) ? QStringLiteral("%1 ms").arg(s.latency_ms, 0, 'f', 0) : QStringLiteral("–");
+  return QStringLiteral("<tr><td><b>%1</b></td><td align=right>%2/s</td><td align=right>%3 %</td><td align=right>%4</td>"
+                        "<td align=right>%5</td><td>%6</td></tr>")
+      .arg(QString::fromLatin1(name))
+      .arg(s.rate_hz, 0, 'f', 0)
+      .arg(100.0 * s.loss_fraction(), 0, 'f', 1)
+      .arg(s.rejected)
+      .arg(latency, seen);
+}
+
+}  // namespace
+
+LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
+  auto* layout = new QVBoxLayout(this);
+  streams_ = new QLabel(tr("Not connected to a robot"), this);
+  streams_->setTextFormat(Qt::RichText);
+  layout->addWidget(streams_);
+  commands_ = new QLabel(this);
+  commands_->setWordWrap(true);
+  layout->addWidget(commands_);
+  auto* pad = new QGridLayout();
+  auto button = [&](const QString& label, int key, int row, int column) {
+    auto* b = new QPushButton(label, this);
+    b->setAutoRepeat(false);
+    b->setFocusPolicy(Qt::NoFocus);
+    connect(b, &QPushButton::pressed, this, [this, key] { hold(key, true); });
+    connect(b, &QPushButton::released, this, [this, key] { hold(key, false); });
+    pad->addWidget(b, row, column);
+  };
+  button(tr("▲ W"), Qt::Key_W, 0, 1);
+  button(tr("◀ A"), Qt::Key_A, 1, 0);
+  button(tr("▼ S"), Qt::Key_S, 1, 1);
+  button(tr("D ▶"), Qt::Key_D, 1, 2);
+  layout->addLayout(pad);
+  estop_ = new QPushButton(tr("EMERGENCY STOP (Esc)"), this);
+  estop_->setCheckable(true);
+  estop_->setFocusPolicy(Qt::NoFocus);
+  estop_->setStyleSheet(QStringLiteral("QPushButton { background: #b3261e; color: white; font-weight: bold; padding: 8px; }"
+                                       "QPushButton:checked { background: #601410; }"));
+  connect(estop_, &QPushButton::toggled, this, [this](bool on) {
+    if (connection_ && connection_->commands()) connection_->commands()->set_emergency_stop(on);
+    estop_->setText(on ? tr("STOPPED — click to release") : tr("EMERGENCY STOP (Esc)"));
+    refresh();
+  });
+  layout->addWidget(estop_);
+  layout->addStretch(1);
+  timer_ = new QTimer(this);
+  connect(timer_, &QTimer::timeout, this, &LinkPanel::refresh);
+  timer_->start(250);
+  set_connection(nullptr);
+}
+
+void LinkPanel::set_connection(RobotConnection* connection) {
+  connection_ = connection;
+  held_.clear();
+  estop_->setChecked(false);
+  const bool drivable = connection_ && connection_->commands();
+  estop_->setEnabled(drivable);
+  for (QPushButton* b : findChildren<QPushButton*>()) b->setEnabled(drivable);
+  refresh();
+}
+
+bool LinkPanel::is_drive_key(int key) {
+  static const std::set<int> keys = {Qt::Key_W,  Qt::Key_A,    Qt::Key_S,    Qt::Key_D,     Qt::Key_Up,
+                                     Qt::Key_Left, Qt::Key_Down, Qt::Key_Right, Qt::Key_Escape};
+  return keys.contains(key);
+}
+
+bool LinkPanel::drive_key(int key, bool down) {
+  if (!connection_ || !connection_->commands() || !is_drive_key(key)) return false;
+  if (key == Qt::Key_Escape) {
+    if (down) set_emergency_stop(true);
+    return true;
+  }
+  const int as_letter = key == Qt::Key_Up ? Qt::Key_W : key == Qt::Key_Left ? Qt::Key_A
+                        : key == Qt::Key_Down ? Qt::Key_S : key == Qt::Key_Right ? Qt::Key_D : key;
+  hold(as_letter, down);
+  return true;
+}
+
+void LinkPanel::set_emergency_stop(bool on) { estop_->setChecked(on); }
+
+bool LinkPanel::emergency_stop() const { return estop_->isChecked(); }
+
+void LinkPanel::hold(int key, bool down) {
+  if (down) {
+    held_.insert(key);
+  } else {
+    held_.erase(key);
+  }
+  send_held();
+}
+
+void LinkPanel::send_held() {
+  if (!connection_ || !connection_->commands()) return;
+  const float v = (held_.contains(Qt::Key_W) ? kDriveSpeedMps : 0.0F) - (held_.contains(Qt::Key_S) ? kDriveSpeedMps : 0.0F);
+  const float w = (held_.contains(Qt::Key_A) ? kTurnRateRadps : 0.0F) - (held_.contains(Qt::Key_D) ? kTurnRateRadps : 0.0F);
+  connection_->commands()->set(v, w);
+}
+
+QString LinkPanel::text() const { return streams_->text() + QStringLiteral("\n") + commands_->text(); }
+
+void LinkPanel::refresh() {
+  if (!connection_) {
+    streams_->setText(tr("Not connected to a robot. File > Connect to robot…"));
+    commands_->clear();
+    return;
+  }
+  const LinkHealth h = connection_->link()->health();
+  const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+  QString html = tr("<b>%1</b> — stream %2 (%3 connections)%4<br>")
+                     .arg(QString::fromStdString(connection_->description()),
+                          h.stream_connected ? tr("<span style='color:#1b7f3b'>up</span>")
+                                             : tr("<span style='color:#b3261e'>DOWN</span>"))
+                     .arg(h.stream_connects)
+                     .arg(h.profile_received ? QString() : tr(", no profile yet"));
+  html += QStringLiteral("<table cellspacing=4><tr><th></th><th>rate</th><th>loss</th><th>refused</th><th>latency</th>"
+                         "<th>last seen</th></tr>");
+  html += stream_row("LiDAR", h.lidar, now) + stream_row("position", h.position, now) + stream_row("navigation", h.nav, now) +
+          stream_row("cameras", h.camera, now);
+  html += QStringLiteral("</table>");
+  html += tr("batches %1 received, %2 dropped (pipeline behind)").arg(h.batches).arg(h.batches_dropped);
+  if (!h.stream_connected && !h.last_error.empty()) {
+    html += QStringLiteral("<br><span style='color:#b3261e'>%1</span>").arg(QString::fromStdString(h.last_error).toHtmlEscaped());
+  }
+  streams_->setText(html);
+
+  QString c;
+  if (CommandSender* s = connection_->commands()) {
+    const DriveCommand last = s->last();
+    c = tr("Commands: %1 sent, now %2 m/s, %3 rad/s%4.")
+            .arg(s->sent())
+            .arg(static_cast<double>(last.linear_mps), 0, 'f', 1)
+            .arg(static_cast<double>(last.angular_radps), 0, 'f', 2)
+            .arg(s->emergency_stop() ? tr(" — EMERGENCY STOP") : QString());
+  } else {
+    c = tr("No command key: view only (the robot profile names the key file).");
+  }
+  if (const auto r = connection_->robot_stats()) {
+    c += tr(" Robot: %1 accepted, %2 refused (forged %3, replayed %4, stale %5, out of order %6); dead-man stops %7; "
+            "%8 m/s.")
+             .arg(r->commands.accepted)
+             .arg(r->commands.malformed + r->commands.forged + r->commands.replayed + r->commands.stale +
+                  r->commands.out_of_order)
+             .arg(r->commands.forged)
+             .arg(r->commands.replayed)
+             .arg(r->commands.stale)
+             .arg(r->commands.out_of_order)
+             .arg(r->dead_man_stops)
+             .arg(r->speed_mps, 0, 'f', 1);
+  }
+  commands_->setText(c);
+}
+
+}  // namespace terrascope::ui

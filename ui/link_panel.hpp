@@ -1,0 +1,52 @@
+#pragma once
+// The link dock of a live session: the robot link's health, always in view — per stream its
+// rate, loss, refusals, latency and when it was last heard; the stream connection; batches
+// dropped — and the driving controls: hold W/A/S/D or the arrow keys (or the on-screen
+// buttons) to drive; Esc or the red button is the emergency stop, which holds until the button
+// releases it. Commands go at 20 Hz through the connection's CommandSender.
+
+#include <cstdint>
+#include <set>
+
+#include <QWidget>
+
+class QLabel;
+class QPushButton;
+class QTimer;
+
+namespace terrascope::ui {
+
+class RobotConnection;
+
+class LinkPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit LinkPanel(QWidget* parent = nullptr);
+
+  void set_connection(RobotConnection* connection);  // null: no live session
+  // A drive key (Qt::Key_W/A/S/D, arrows) went down or up; false when it is not one, or there
+  // is nothing to drive.
+  bool drive_key(int key, bool down);
+  static bool is_drive_key(int key);  // W/A/S/D, the arrows, Esc
+  void set_emergency_stop(bool on);
+  bool emergency_stop() const;
+  QString text() const;  // what the health labels show (tests, screenshots)
+
+  static constexpr float kDriveSpeedMps = 2.0F;
+  static constexpr float kTurnRateRadps = 0.6F;
+
+ private:
+  void refresh();
+  void send_held();
+  void hold(int key, bool down);
+
+  RobotConnection* connection_ = nullptr;
+  QLabel* streams_ = nullptr;
+  QLabel* commands_ = nullptr;
+  QPushButton* estop_ = nullptr;
+  QTimer* timer_ = nullptr;
+  std::set<int> held_;
+};
+
+}  // namespace terrascope::ui
