@@ -94,9 +94,9 @@ int run_live(const LiveArgs& args) {
               stream_line("position", h.position).c_str(), stream_line("nav", h.nav).c_str(),
               stream_line("cameras", h.camera).c_str());
   std::printf("  stream connections %zu, profile %s; batches %zu handed on, %zu dropped by the link; %zu datagrams "
-              "dropped; %zu images late; %zu sweeps before the profile; %zu batches out of time order\n",
+              "dropped; %zu images late (%zu too old); %zu sweeps before the profile; %zu batches out of time order\n",
               h.stream_connects, h.profile_received ? "received" : "missing", h.batches, h.batches_dropped,
-              h.datagrams_dropped, h.images_late, h.sweeps_without_profile, source.batches_out_of_order());
+              h.datagrams_dropped, h.images_late, h.images_too_old, h.sweeps_without_profile, source.batches_out_of_order());
   if (!h.last_error.empty()) std::printf("  last link error: %s\n", h.last_error.c_str());
   if (!args.build.out_dir.empty()) {
     const nlohmann::json j = {{"lidar", stream_json(h.lidar)},
@@ -107,7 +107,8 @@ int run_live(const LiveArgs& args) {
                               {"batches", h.batches},
                               {"batches_dropped", h.batches_dropped},
                               {"datagrams_dropped", h.datagrams_dropped},
-                              {"images_late", h.images_late}};
+                              {"images_late", h.images_late},
+                              {"images_too_old", h.images_too_old}};
     write_text_file(std::filesystem::path(args.build.out_dir) / "link.json", j.dump(2) + "\n");
   }
   return rc;

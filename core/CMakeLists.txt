@@ -65,6 +65,7 @@ add_library(terrascope_core
   terrain_ply.cpp
   terrain_at_time.cpp
   terrain_builder.cpp
+  terrain_delta.cpp
   socket_address.cpp
   tcp_socket.cpp
   text_parse.cpp

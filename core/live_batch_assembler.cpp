@@ -22,6 +22,7 @@ void heard(StreamHealth& s, RateMeter& rate, std::size_t bytes, std::int64_t now
 }
 
 constexpr std::int64_t kHoldNs = 20'000'000;  // a quiet LiDAR stream releases its held packets
+constexpr std::int64_t kImageTooOldNs = 2'000'000'000;
 constexpr std::int64_t kCameraSilenceNs = 2'000'000'000;  // a camera quiet this long is not waited for
 
 }  // namespace
@@ -138,8 +139,13 @@ void LiveBatchAssembler::on_camera(CameraImage image, std::uint32_t sequence, st
   track.last_stamp_ns = std::max(track.last_stamp_ns, image.stamp_ns);
   track.last_receive_ns = receive_ns;
   if (image.stamp_ns <= last_batch_end_ns_) {
+    // Its batch has gone (a busy link or robot): the next batch takes it — the pipeline finds
+    // the pose of its time — unless it is older than the pipeline's recent trajectory.
+    if (image.stamp_ns < last_batch_end_ns_ - kImageTooOldNs) {
+      ++health_.images_too_old;
+      return;
+    }
     ++health_.images_late;
-    return;
   }
   const auto at = std::upper_bound(images_.begin(), images_.end(), image.stamp_ns,
                                    [](std::int64_t t, const CameraImage& i) { return t < i.stamp_ns; });

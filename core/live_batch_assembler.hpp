@@ -4,7 +4,7 @@
 // VelodyneDecoder that reads captures (repeated and out-of-order packets are refused there,
 // losses estimated from packet-time gaps); a complete sweep waits — at most `wait_ns` of
 // receive time — for the navigation that covers it and for the camera frames due in it, then
-// goes out with them. No threads: the robot link feeds it, the tests feed it by hand.
+// goes out with them (a frame that comes after its sweep has gone goes with the next). No threads: the robot link feeds it, the tests feed it by hand.
 //
 // Navigation comes from the navigation datagrams. When none has come for `nav_silence_ns` (from
 // the start of the link, or since the last one), the position packets' $GPRMC fixes stand in

@@ -38,4 +38,10 @@ struct TerrainDelta {
   std::vector<LidarPoint> sweep;
 };
 
+// Folds `later` into `into`, as if one batch had made both changes: the voxels of both, the
+// newest mesh and texture of each node, the newest image of each camera, the later pose,
+// navigation and sweep. A viewer that falls behind a live robot shows the same terrain from
+// fewer, larger deltas instead of holding the pipeline back.
+void merge_delta(TerrainDelta& into, TerrainDelta&& later);
+
 }  // namespace terrascope

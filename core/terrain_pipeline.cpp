@@ -219,6 +219,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         report.index = batch.index;
         report.stamp_ns = batch.stamp_ns;
         report.read_ms = item->read_ms;
+        report.batches_dropped = batches.dropped();
         const BatchRegistration r = registration_.process(batch);
         report.points_sensed = r.points_sensed;
         report.packets = batch.packets;

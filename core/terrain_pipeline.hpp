@@ -87,6 +87,7 @@ struct BatchReport {
   TerrainBatchStats terrain;
   TextureBatchStats texture;
   StoreBatchStats store;
+  std::size_t batches_dropped = 0;  // live: dropped before this one, the terrain stage lagging
   double read_ms = 0.0;          // source: reading and decoding the batch
   double registration_ms = 0.0;  // transform + flag map
   std::shared_ptr<TerrainDelta> delta;  // with PipelineConfig::deltas

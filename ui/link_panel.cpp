@@ -140,7 +140,11 @@ void LinkPanel::refresh() {
   html += stream_row("LiDAR", h.lidar, now) + stream_row("position", h.position, now) + stream_row("navigation", h.nav, now) +
           stream_row("cameras", h.camera, now);
   html += QStringLiteral("</table>");
-  html += tr("batches %1 received, %2 dropped (pipeline behind)").arg(h.batches).arg(h.batches_dropped);
+  html += tr("batches %1 received, %2 dropped by the link; images late %3, too old %4")
+              .arg(h.batches)
+              .arg(h.batches_dropped)
+              .arg(h.images_late)
+              .arg(h.images_too_old);
   if (!h.stream_connected && !h.last_error.empty()) {
     html += QStringLiteral("<br><span style='color:#b3261e'>%1</span>").arg(QString::fromStdString(h.last_error).toHtmlEscaped());
   }

@@ -73,7 +73,13 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   connect(view_, &VtkViewWidget::rendered, this, [this](double ms) {
     render_ms_sum_ += ms;
     ++render_frames_;
+    last_render_ms_ = ms;
+    since_render_.restart();
   });
+  since_render_.start();
+  render_timer_ = new QTimer(this);
+  render_timer_->setSingleShot(true);
+  connect(render_timer_, &QTimer::timeout, this, [this] { view_->update(); });
   connect(view_, &VtkViewWidget::clicked, this, &MainWindow::measure_click);
 
   build_docks();
@@ -545,6 +551,7 @@ void MainWindow::on_opened() {
   shown_voxels_ = 0;
   shown_batch_.reset();
   rejected_ = 0;
+  live_dropped_ = 0;
   measure_points_.clear();
   last_pose_.reset();
   timeline_->setRange(0, static_cast<int>(seconds_between(info.begin_ns, info.end_ns) * 1e3));
@@ -567,7 +574,13 @@ void MainWindow::on_updates() {
   if (!session_) return;
   std::vector<LiveUpdate> live = session_->take_live();
   for (LiveUpdate& u : live) {
+    for (const BatchReport& r : u.folded) {  // live batches folded into this update
+      rejected_ += r.rejected ? 1U : 0U;
+      stats_->add(r, seconds_between(session_->info().begin_ns, r.stamp_ns), 0);
+      recent_batches_ms_.push_back(wall_.elapsed());
+    }
     rejected_ += u.report.rejected ? 1U : 0U;
+    live_dropped_ = std::max(live_dropped_, u.report.batches_dropped);
     if (u.report.delta) {
       stats_->add(u.report, seconds_between(session_->info().begin_ns, u.report.stamp_ns), image_bytes(u.report.delta->images));
     }
@@ -592,7 +605,21 @@ void MainWindow::on_updates() {
     emit past_shown();
   }
   update_transport();
-  view_->update();
+  request_render();
+}
+
+void MainWindow::request_render() {
+  // New batches come at 10 Hz; a frame in software GL takes 100–400 ms. Rendering at most every
+  // 2 frame times keeps the view within half a core, leaving the rest to the pipeline (and to
+  // the simulated robot, live) — and never more often than 30 times a second.
+  if (render_timer_->isActive()) return;
+  const double interval_ms = std::max(1000.0 / 30.0, 2.0 * last_render_ms_);
+  const double wait_ms = interval_ms - static_cast<double>(since_render_.elapsed());
+  if (wait_ms <= 0.0) {
+    view_->update();
+  } else {
+    render_timer_->start(static_cast<int>(wait_ms));
+  }
 }
 
 void MainWindow::apply_live(const LiveUpdate& u) {
@@ -620,7 +647,7 @@ void MainWindow::apply_live(const LiveUpdate& u) {
            static_cast<double>(std::max<qint64>(1, recent_batches_ms_.back() - recent_batches_ms_.front()));
   }
   telemetry_->show_report(u.report, rate);
-  telemetry_->show_counts(u.voxels_total, rejected_, session_->totals().batches_dropped);
+  telemetry_->show_counts(u.voxels_total, rejected_, std::max(session_->totals().batches_dropped, live_dropped_));
   if (!d.images.empty()) cameras_->show_images(d.images);
   shown_voxels_ = u.voxels_total;
   shown_batch_ = u.report.store.map_index;
@@ -638,7 +665,7 @@ void MainWindow::show_past(const PastView& v) {
     telemetry_->show_nav_missing();
   }
   if (v.state->pose && v.state->pose->T_world_lidar) telemetry_->show_pose(*v.state->pose->T_world_lidar);
-  telemetry_->show_counts(v.voxels_total, rejected_, session_->totals().batches_dropped);
+  telemetry_->show_counts(v.voxels_total, rejected_, std::max(session_->totals().batches_dropped, live_dropped_));
   telemetry_->show_past_batch(v.map_batch);
   if (!v.images.empty()) cameras_->show_images(v.images);
   shown_voxels_ = v.voxels_total;
@@ -772,7 +799,10 @@ void MainWindow::update_status() {
     const double wall_s = static_cast<double>(recent_batches_ms_.back() - recent_batches_ms_.front()) * 1e-3;
     if (wall_s > 0) rtf_label_->setText(tr("pipeline %1× real time").arg(0.1 * static_cast<double>(recent_batches_ms_.size() - 1) / wall_s, 0, 'f', 2));
   }
-  if (session_) dropped_label_->setText(tr("dropped %1").arg(session_->totals().batches_dropped));
+  if (session_) {
+    // Live, the newest report's count; a log's comes with its totals.
+    dropped_label_->setText(tr("dropped %1").arg(std::max(session_->totals().batches_dropped, live_dropped_)));
+  }
   if (const auto rss = resident_set_bytes()) {
     memory_label_->setText(tr("%1 MB").arg(static_cast<double>(*rss) / 1e6, 0, 'f', 0));
     telemetry_->show_memory(static_cast<double>(*rss) / 1e6);

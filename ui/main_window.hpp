@@ -121,6 +121,7 @@ class MainWindow : public QMainWindow {
   void open_dialog_map();
   void connect_dialog();
   void end_live();
+  void request_render();  // a redraw for new data, coalesced
   void export_map();
   void toggle_measure(bool on);
   void measure_click(int x, int y);
@@ -151,6 +152,10 @@ class MainWindow : public QMainWindow {
   QLabel* measure_label_ = nullptr;
   QMenu* recent_menu_ = nullptr;
   QTimer* status_timer_ = nullptr;
+  QTimer* render_timer_ = nullptr;
+  QElapsedTimer since_render_;
+  double last_render_ms_ = 0.0;
+  std::size_t live_dropped_ = 0;  // batches the live pipeline dropped so far
   QString last_error_;
   QString mode_;
   bool slider_dragging_ = false;

@@ -149,6 +149,7 @@ void PlaybackSession::run_pipeline() {
     PipelineConfig config;
     config.deltas = true;
     config.mode = info_.live ? SourceMode::kLive : SourceMode::kLog;
+    if (info_.live) config.queue_capacity = 20;  // 2 s of batches absorb a passing lag (as `live`)
     config.terrain.color = options_.texture != "off" || info_.has_images;
     if (options_.texture != "off" && info_.has_images) {
       if (const auto backend = gpu::parse_texture_backend(options_.texture)) {
@@ -184,8 +185,21 @@ void PlaybackSession::run_pipeline() {
       processed_ns_.store(r.stamp_ns);
       {
         std::unique_lock lock(mutex_);
-        query_wanted_.wait(lock, [this] { return quitting_ || live_.size() < kMaxStagedUpdates; });
-        live_.push_back({r, voxels_total_});
+        if (info_.live && live_.size() >= kMaxStagedUpdates && live_.back().report.delta && r.delta) {
+          // A robot does not wait for the view: fold this batch into the newest staged one.
+          LiveUpdate& last = live_.back();
+          BatchReport earlier = last.report;
+          earlier.delta.reset();
+          last.folded.push_back(std::move(earlier));
+          auto merged = std::make_shared<TerrainDelta>(std::move(*last.report.delta));
+          merge_delta(*merged, TerrainDelta(*r.delta));
+          last.report = r;
+          last.report.delta = std::move(merged);
+          last.voxels_total = voxels_total_;
+        } else {
+          query_wanted_.wait(lock, [this] { return quitting_ || live_.size() < kMaxStagedUpdates; });
+          live_.push_back({r, {}, voxels_total_});
+        }
       }
       const std::int64_t target = seek_target_ns_.load();
       if (target > INT64_MIN && info_.end_ns > info_.begin_ns) {

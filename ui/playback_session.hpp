@@ -47,6 +47,9 @@ struct SessionOptions {
 // A batch the pipeline finished, for the view, the docks and the plots.
 struct LiveUpdate {
   BatchReport report;  // report.delta holds what changed
+  // Live, when the view fell behind: the reports of earlier batches whose deltas were folded
+  // into this one (merge_delta), for the statistics.
+  std::vector<BatchReport> folded;
   std::size_t voxels_total = 0;  // registered so far (ground and nonground), as the CLI counts
 };
 

@@ -12,6 +12,8 @@ RobotConnection::RobotConnection(const RobotConnectionOptions& options) : option
   if (options.simulated) {
     sim::SimRobotConfig robot;
     robot.sim.duration_s = options.sim_seconds;
+    robot.sim.camera_rate_hz = options.sim_camera_rate_hz;
+    robot.sim.render_cameras = options.sim_camera_rate_hz > 0.0;
     robot.drive = sim::DriveMode::kCommands;
     robot.ports = options.ports;
     robot.command_key = key = make_command_key();  // in memory only: both ends are this process

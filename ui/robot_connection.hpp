@@ -24,6 +24,10 @@ struct RobotConnectionOptions {
   std::filesystem::path key_file;  // the command key; empty: the profile's, if it names one
   bool simulated = false;          // start the simulated robot on loopback (the embedded default)
   double sim_seconds = 3600.0;
+  // The simulated robot's cameras (all three): rendering them is most of its work — 1.1× real
+  // time at 2 Hz, 1.5× at 1 Hz on the 2-core development VM, before the pipeline and the view
+  // take their share.
+  double sim_camera_rate_hz = 1.0;
 };
 
 class RobotConnection {

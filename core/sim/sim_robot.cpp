@@ -192,7 +192,7 @@ void SimRobot::run() {
   SimSource sim(sc);
   bool driving = false;
   bool restarted = false;
-  if (m.config.drive == DriveMode::kCommands) sim.vehicle().stop();
+  if (m.config.drive == DriveMode::kCommands) sim.vehicle().park();
   std::int64_t last_nav_ns = INT64_MIN;
   std::vector<std::uint32_t> camera_sequence(sim.rig()->cameras.size(), 0);
   std::uint64_t nav_sequence = 0;

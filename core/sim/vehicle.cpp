@@ -26,6 +26,13 @@ Vehicle::Vehicle(const WorldConfig& world, Route route, VehicleConfig config, st
 
 void Vehicle::command(const DriveCommand& c) { command_ = c; }
 
+void Vehicle::park() {
+  command_ = DriveCommand{};
+  state_.v = 0.0;
+  state_.w = 0.0;
+  history_.back() = state_;
+}
+
 void Vehicle::step(double dt) {
   if (!command_) {
     // On the route the pose is a function of arc length: exact, no drift.

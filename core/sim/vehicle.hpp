@@ -34,7 +34,9 @@ class Vehicle {
 
   // From now on follow these velocities (limited by the config) instead of the route.
   void command(const DriveCommand& c);
-  void stop() { command({}); }
+  void stop() { command({}); }  // brakes within the acceleration limits
+  // Standing still from now on, at once (a vehicle that starts parked, awaiting commands).
+  void park();
   bool following_route() const { return !command_; }
 
   // Integrates at least up to `t_ns` (never backwards).

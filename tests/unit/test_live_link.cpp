@@ -205,33 +205,43 @@ TEST(LiveBatchAssembler, PositionPacketsStandInWithoutANavigationStream) {
   EXPECT_EQ(got.back().nav.back().position_mode, 1);
 }
 
-TEST(LiveBatchAssembler, ImagesGoWithTheSweepTheyFallInAndLateOnesAreCounted) {
+TEST(LiveBatchAssembler, ImagesGoWithTheSweepTheyFallInAndLateOnesWithTheNext) {
   sim::SimSource s(short_drive(1.0));
   std::vector<SensorBatch> want;
   const std::vector<Sent> sent = what_the_robot_sends(s, want);
   LiveBatchAssembler a;
   a.set_rig(s.rig());
-  const std::int64_t in_sweep_2 = (want[2].lidar.firings.front().stamp_ns + want[2].lidar.firings.back().stamp_ns) / 2;
+  const auto middle = [&](std::size_t i) {
+    return (want[i].lidar.firings.front().stamp_ns + want[i].lidar.firings.back().stamp_ns) / 2;
+  };
+  auto image = [](int camera, std::int64_t t) { return CameraImage{.camera_index = camera, .stamp_ns = t, .bgr = cv::Mat(4, 4, CV_8UC3)}; };
   std::vector<SensorBatch> got;
-  bool sent_image = false;
+  bool sent_image = false, sent_late = false;
   for (const Sent& x : sent) {
-    if (!sent_image && x.t > in_sweep_2) {
-      a.on_camera({.camera_index = 1, .stamp_ns = in_sweep_2, .bgr = cv::Mat(4, 4, CV_8UC3)}, 0, 100, x.t);
+    if (!sent_image && x.t > middle(2)) {  // in time, during sweep 2
+      a.on_camera(image(1, middle(2)), 0, 100, x.t);
       sent_image = true;
+    }
+    if (!sent_late && got.size() == 5) {  // after batch 4 has gone: one of sweep 3, and one far older
+      a.on_camera(image(0, middle(3)), 0, 100, x.t);
+      a.on_camera(image(2, want[0].stamp_ns - 2'100 * kMs), 0, 100, x.t);
+      sent_late = true;
     }
     if (x.kind == 0) a.on_lidar(x.bytes, x.t);
     if (x.kind == 1) a.on_nav(x.bytes, x.t);
     for (SensorBatch& b : a.poll(x.t)) got.push_back(std::move(b));
   }
-  ASSERT_GE(got.size(), 4U);
+  ASSERT_GE(got.size(), 7U);
   EXPECT_TRUE(got[1].images.empty());
   ASSERT_EQ(got[2].images.size(), 1U);
   EXPECT_EQ(got[2].images[0].camera_index, 1);
   EXPECT_TRUE(got[3].images.empty());
-  // A frame of sweep 0 arriving now is too late for its batch.
-  a.on_camera({.camera_index = 0, .stamp_ns = want[0].stamp_ns, .bgr = cv::Mat(4, 4, CV_8UC3)}, 1, 100, sent.back().t);
-  EXPECT_EQ(a.health(sent.back().t).images_late, 1U);
-  EXPECT_EQ(a.health(sent.back().t).camera.received, 2U);
+  ASSERT_EQ(got[5].images.size(), 1U);  // the late one, with the next batch out
+  EXPECT_EQ(got[5].images[0].stamp_ns, middle(3));
+  const LinkHealth h = a.health(sent.back().t);
+  EXPECT_EQ(h.images_late, 1U);
+  EXPECT_EQ(h.images_too_old, 1U);
+  EXPECT_EQ(h.camera.received, 3U);
 }
 
 TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
