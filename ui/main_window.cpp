@@ -333,7 +333,9 @@ void MainWindow::keyPressEvent(QKeyEvent* e) {
 }
 
 bool MainWindow::eventFilter(QObject* watched, QEvent* e) {
-  if (connection_ && isActiveWindow() && (e->type() == QEvent::KeyPress || e->type() == QEvent::KeyRelease)) {
+  // The window's keys (no window manager under Xvfb: nothing is active then, the keys still come).
+  const bool ours = isActiveWindow() || QApplication::activeWindow() == nullptr;
+  if (connection_ && ours && (e->type() == QEvent::KeyPress || e->type() == QEvent::KeyRelease)) {
     auto* k = static_cast<QKeyEvent*>(e);
     if (k->modifiers() == Qt::NoModifier && LinkPanel::is_drive_key(k->key())) {
       if (!k->isAutoRepeat()) link_panel_->drive_key(k->key(), e->type() == QEvent::KeyPress);

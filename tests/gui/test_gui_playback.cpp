@@ -25,6 +25,7 @@
 #include <QLabel>
 #include <QStandardPaths>
 #include <QTimer>
+#include <QKeyEvent>
 #include <QMouseEvent>
 #include <QWheelEvent>
 
@@ -431,6 +432,51 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   EXPECT_EQ(w.session(), open);  // the recording is still what is open, as it was
   EXPECT_EQ(w.session()->info().name, name);
   EXPECT_EQ(w.shown_voxels(), voxels);
+}
+
+// Live: the embedded default's simulated robot on loopback, driven by key presses.
+TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
+  MainWindow w;
+  w.quiet_errors = true;
+  w.show();
+  bool opened = false;
+  QObject::connect(&w, &MainWindow::session_opened, &w, [&] { opened = true; });
+  RobotConnectionOptions o;
+  o.simulated = true;
+  o.ports = {.lidar = 21900, .position = 21901, .nav = 21902, .stream = 21903, .command = 21904};
+  ASSERT_TRUE(w.connect_robot(o)) << w.last_error().toStdString();
+  ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000)) << "no live session";
+  ASSERT_TRUE(opened) << w.last_error().toStdString();
+  ASSERT_TRUE(w.session()->info().live);
+  ASSERT_NE(w.connection()->commands(), nullptr);
+  auto key = [&](int k, QEvent::Type type) {
+    QKeyEvent e(type, k, Qt::NoModifier);
+    QApplication::sendEvent(&w, &e);
+  };
+  auto speed = [&] { return w.connection()->robot_stats()->speed_mps; };
+  // It stands until driven.
+  wait_for([] { return false; }, 1'000);
+  EXPECT_LT(speed(), 0.05);
+  key(Qt::Key_W, QEvent::KeyPress);
+  ASSERT_TRUE(wait_for([&] { return speed() > 1.0; }, 20'000)) << "W did not drive it: " << speed() << " m/s";
+  EXPECT_FLOAT_EQ(w.connection()->commands()->last().linear_mps, LinkPanel::kDriveSpeedMps);
+  key(Qt::Key_Escape, QEvent::KeyPress);  // the emergency stop, W still held
+  EXPECT_TRUE(w.link_panel()->emergency_stop());
+  ASSERT_TRUE(wait_for([&] { return speed() < 0.05; }, 20'000)) << "still " << speed() << " m/s";
+  wait_for([] { return false; }, 1'000);  // stopped it stays, though W is held
+  EXPECT_LT(speed(), 0.05);
+  EXPECT_TRUE(w.connection()->commands()->last().emergency_stop);
+  key(Qt::Key_W, QEvent::KeyRelease);
+  const sim::SimRobotStats s = *w.connection()->robot_stats();
+  EXPECT_GT(s.commands.accepted, 20U);
+  EXPECT_EQ(s.commands.forged + s.commands.replayed + s.commands.stale + s.commands.out_of_order, 0U);
+  const LinkHealth h = w.connection()->link()->health();
+  EXPECT_GT(h.lidar.received, 1000U);
+  EXPECT_EQ(h.lidar.lost, 0U);
+  EXPECT_TRUE(h.stream_connected);
+  EXPECT_GT(w.shown_voxels(), 10'000U);
+  EXPECT_NE(w.link_panel()->text().indexOf(QStringLiteral("LiDAR")), -1);
+  w.grab().save(QString::fromStdString((kOut / "gui-live.png").string()));
 }
 
 }  // namespace
