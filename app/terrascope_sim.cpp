@@ -1,6 +1,7 @@
 // terrascope-sim: the simulated robot. `record` writes a drive as a KITTI-raw-like log (and
 // the LiDAR as a pcap); `snapshot` renders what the robot's cameras see at a time; `serve` is
-// the robot on the network (docs/robot-link.md), with fault injection.
+// the robot on the network (docs/robot-link.md), with fault injection; `replay` sends a real
+// capture's packets at their recorded timing.
 
 #include <algorithm>
 #include <atomic>
@@ -25,7 +26,10 @@
 #include "core/drive_command.hpp"
 #include "core/kitti_raw_writer.hpp"
 #include "core/robot_profile.hpp"
+#include "core/link_faults.hpp"
+#include "core/pcap_reader.hpp"
 #include "core/pcap_writer.hpp"
+#include "core/udp_socket.hpp"
 #include "core/velodyne_packet.hpp"
 #include "core/sim/route.hpp"
 #include "core/sim/sim_source.hpp"
@@ -238,6 +242,54 @@ int run_serve(const ServeArgs& args) {
   return 0;
 }
 
+struct ReplayArgs {
+  std::string capture;
+  std::string operator_host = "127.0.0.1";
+  std::uint16_t lidar_port = 2368, position_port = 8308;
+  double speed = 1.0;
+  double loss = 0.0, reorder = 0.0, duplicate = 0.0;
+  std::uint64_t seed = 1;
+};
+
+// Sends a capture's Velodyne packets (data and position) at their recorded timing, as
+// Velodyne's own tools replay a pcap: a real sensor's stream for the operator station.
+int run_replay(const ReplayArgs& args) {
+  using Steady = std::chrono::steady_clock;
+  terrascope::PcapReader reader(args.capture);
+  terrascope::UdpSocket sender;
+  terrascope::LinkFaultConfig fc{.loss = args.loss, .reorder = args.reorder, .duplicate = args.duplicate, .seed = args.seed};
+  terrascope::LinkFaults data_faults(fc), position_faults(fc);
+  std::optional<std::int64_t> first_ns;
+  const Steady::time_point start = Steady::now();
+  std::size_t sent = 0, data = 0, position = 0;
+  double late_ms_max = 0.0;
+  while (const std::optional<terrascope::UdpDatagram> d = reader.next()) {
+    if (!first_ns) first_ns = d->capture_ns;
+    const std::int64_t t = d->capture_ns - *first_ns;
+    const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / args.speed));
+    const auto now = Steady::now();
+    if (due > now) {
+      std::this_thread::sleep_until(due);
+    } else {
+      late_ms_max = std::max(late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
+    }
+    const bool is_data = d->dst_port == terrascope::velodyne::kDataPort;
+    const terrascope::Endpoint to{args.operator_host, is_data ? args.lidar_port : args.position_port};
+    for (const auto& out : (is_data ? data_faults : position_faults).offer(d->payload, t)) {
+      if (sender.send_to(to, out)) ++sent;
+    }
+    ++(is_data ? data : position);
+  }
+  std::printf("replayed %s: %zu data and %zu position packets over %.1f s (%.2fx), %zu datagrams sent; late by at "
+              "most %.0f ms; faults: %zu lost, %zu reordered, %zu duplicated\n",
+              args.capture.c_str(), data, position,
+              std::chrono::duration<double>(Steady::now() - start).count(), args.speed, sent, late_ms_max,
+              data_faults.counts().lost + position_faults.counts().lost,
+              data_faults.counts().reordered + position_faults.counts().reordered,
+              data_faults.counts().duplicated + position_faults.counts().duplicated);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -292,12 +344,24 @@ int main(int argc, char** argv) {
   serve->add_option("--restart-at", serve_args.restart_at_s,
                     "Fault: the robot restarts at this drive time (its software down 1.5 s, counters from 0)")
       ->check(CLI::NonNegativeNumber);
+  ReplayArgs replay_args;
+  CLI::App* replay = app.add_subcommand("replay", "Send a Velodyne capture's packets at their recorded timing");
+  replay->add_option("capture", replay_args.capture, "The capture (.pcap / .pcapng)")->required();
+  replay->add_option("--to", replay_args.operator_host, "Where the packets go (the operator station)");
+  replay->add_option("--lidar-port", replay_args.lidar_port, "Data packets (UDP)");
+  replay->add_option("--position-port", replay_args.position_port, "Position packets (UDP)");
+  replay->add_option("--speed", replay_args.speed, "Faster or slower than recorded")->check(CLI::Range(0.1, 100.0));
+  replay->add_option("--loss", replay_args.loss, "Fault: fraction of datagrams lost (0–0.3)")->check(CLI::Range(0.0, 0.3));
+  replay->add_option("--reorder", replay_args.reorder, "Fault: fraction sent after the next")->check(CLI::Range(0.0, 1.0));
+  replay->add_option("--duplicate", replay_args.duplicate, "Fault: fraction sent twice")->check(CLI::Range(0.0, 1.0));
+  replay->add_option("--seed", replay_args.seed, "Fault seed");
   CLI11_PARSE(app, argc, argv);
   rec.cameras = rec.camera_rate_hz > 0.0;
   try {
     if (app.got_subcommand(record)) return run_record(rec);
     if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed);
     if (app.got_subcommand(serve)) return run_serve(serve_args);
+    if (app.got_subcommand(replay)) return run_replay(replay_args);
   } catch (const terrascope::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -90,7 +90,7 @@ add_test(NAME cli.build
 # The robot link on loopback (terrascope-sim serve → terrascope-cli live), each scenario on
 # its own ports.
 set(live_port 21100)
-foreach(scenario loopback loss reorder outage restart)
+foreach(scenario loopback loss reorder outage restart replay)
   add_test(NAME cli.live.${scenario}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/live.sh $<TARGET_FILE:terrascope-cli> $<TARGET_FILE:terrascope-sim>
             ${CMAKE_CURRENT_BINARY_DIR}/cli_live_${scenario} ${scenario} ${live_port})

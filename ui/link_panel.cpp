@@ -3,12 +3,15 @@
 #include <chrono>
 #include <cmath>
 
+#include <QDateTime>
 #include <QGridLayout>
+#include <QStandardPaths>
 #include <QLabel>
 #include <QPushButton>
 #include <QTimer>
 #include <QVBoxLayout>
 
+#include "core/link_recording.hpp"
 #include "ui/robot_connection.hpp"
 
 namespace terrascope::ui {
@@ -62,6 +65,25 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
     refresh();
   });
   layout->addWidget(estop_);
+  record_ = new QPushButton(tr("● Record"), this);
+  record_->setCheckable(true);
+  record_->setFocusPolicy(Qt::NoFocus);
+  record_->setToolTip(tr("Record everything the link receives (profile, LiDAR pcap, navigation, camera frames)"));
+  connect(record_, &QPushButton::clicked, this, [this](bool on) {
+    if (!on) {
+      stop_recording();
+      return;
+    }
+    const QString folder = QStandardPaths::writableLocation(QStandardPaths::AppDataLocation) +
+                           QStringLiteral("/recordings/live-") +
+                           QDateTime::currentDateTime().toString(QStringLiteral("yyyyMMdd-HHmmss"));
+    start_recording(folder);
+  });
+  layout->addWidget(record_);
+  record_label_ = new QLabel(this);
+  record_label_->setWordWrap(true);
+  record_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  layout->addWidget(record_label_);
   layout->addStretch(1);
   timer_ = new QTimer(this);
   connect(timer_, &QTimer::timeout, this, &LinkPanel::refresh);
@@ -69,13 +91,47 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
   set_connection(nullptr);
 }
 
+bool LinkPanel::start_recording(const QString& folder) {
+  if (!connection_) return false;
+  try {
+    recorder_ = std::make_shared<LinkRecorder>(folder.toStdString(), connection_->link()->profile());
+  } catch (const std::exception& e) {
+    record_label_->setText(tr("Cannot record: %1").arg(QString::fromStdString(e.what())));
+    record_->setChecked(false);
+    return false;
+  }
+  connection_->link()->record_to(recorder_);
+  record_->setChecked(true);
+  record_label_->setText(tr("Recording to %1").arg(folder));
+  return true;
+}
+
+void LinkPanel::stop_recording() {
+  if (!recorder_) return;
+  if (connection_) connection_->link()->record_to(nullptr);
+  const QString folder = QString::fromStdString(recorder_->folder().string());
+  try {
+    recorder_->close();
+    record_label_->setText(tr("Recorded %1 datagrams and %2 frames to %3 (File > Open log plays it)")
+                               .arg(recorder_->datagrams())
+                               .arg(recorder_->frames())
+                               .arg(folder));
+  } catch (const std::exception& e) {
+    record_label_->setText(tr("The recording in %1 is incomplete: %2").arg(folder, QString::fromStdString(e.what())));
+  }
+  recorder_.reset();
+  record_->setChecked(false);
+}
+
 void LinkPanel::set_connection(RobotConnection* connection) {
+  stop_recording();
   connection_ = connection;
   held_.clear();
   estop_->setChecked(false);
   const bool drivable = connection_ && connection_->commands();
   estop_->setEnabled(drivable);
   for (QPushButton* b : findChildren<QPushButton*>()) b->setEnabled(drivable);
+  record_->setEnabled(connection_ != nullptr);
   refresh();
 }
 

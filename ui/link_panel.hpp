@@ -3,9 +3,11 @@
 // rate, loss, refusals, latency and when it was last heard; the stream connection; batches
 // dropped — and the driving controls: hold W/A/S/D or the arrow keys (or the on-screen
 // buttons) to drive; Esc or the red button is the emergency stop, which holds until the button
-// releases it. Commands go at 20 Hz through the connection's CommandSender.
+// releases it. Commands go at 20 Hz through the connection's CommandSender. Record writes what
+// the link receives as a link recording, which playback opens like any log.
 
 #include <cstdint>
+#include <memory>
 #include <set>
 
 #include <QWidget>
@@ -13,6 +15,10 @@
 class QLabel;
 class QPushButton;
 class QTimer;
+
+namespace terrascope {
+class LinkRecorder;
+}
 
 namespace terrascope::ui {
 
@@ -32,6 +38,11 @@ class LinkPanel : public QWidget {
   void set_emergency_stop(bool on);
   bool emergency_stop() const;
   QString text() const;  // what the health labels show (tests, screenshots)
+  // Records everything the link receives into `folder` (a link recording) until stopped; false,
+  // with the reason shown, when it cannot be created.
+  bool start_recording(const QString& folder);
+  void stop_recording();
+  bool recording() const { return recorder_ != nullptr; }
 
   static constexpr float kDriveSpeedMps = 2.0F;
   static constexpr float kTurnRateRadps = 0.6F;
@@ -45,6 +56,9 @@ class LinkPanel : public QWidget {
   QLabel* streams_ = nullptr;
   QLabel* commands_ = nullptr;
   QPushButton* estop_ = nullptr;
+  QPushButton* record_ = nullptr;
+  QLabel* record_label_ = nullptr;
+  std::shared_ptr<LinkRecorder> recorder_;
   QTimer* timer_ = nullptr;
   std::set<int> held_;
 };

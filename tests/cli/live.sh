@@ -9,7 +9,10 @@
 #             (no duplicate voxel keys).
 #   reorder   5 % reordered, 5 % duplicated: refused and counted, the map verifies.
 #   outage    the link down for 5 s: the stream is made again by itself, mapping goes on after.
-#   restart   the robot restarts (link down 1.5 s, a new drive): reconnected, mapping goes on.
+#   restart   the robot restarts (its software down 1.5 s): reconnected, mapping goes on.
+#   replay    `terrascope-sim replay` sends a capture's packets at their recorded timing (a bare
+#             Velodyne, no robot stream: the operator's profile, $GPRMC for navigation): every
+#             packet arrives, every sweep but the capture's tail becomes a batch.
 set -euo pipefail
 cli=$1 sim=$2 out=$3 scenario=$4 base=$5
 rm -rf "$out" && mkdir -p "$out" && cd "$out"
@@ -23,13 +26,51 @@ case $scenario in
   reorder) faults=(--reorder 0.05 --duplicate 0.05) map=(--map live.terrain) ;;
   outage) faults=(--outage-at 5 --outage 5) idle=8 ;;
   restart) faults=(--restart-at 6) ;;
+  replay) ;;
   *) fail "unknown scenario" ;;
 esac
+
+if [[ $scenario == replay ]]; then
+  "$sim" record --seconds 8 --camera-rate 0 --out rec --pcap drive.pcap > rec.txt
+  cat > robot.toml <<'TOML'
+[robot]
+name = "a bare HDL-32E"
+[link]
+host = "127.0.0.1"
+[lidar]
+model = "HDL-32E"
+[lidar.T_imu_lidar]
+translation_m = [0.0, 0.0, 0.0]
+rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+TOML
+  "$cli" live --connect 127.0.0.1 "${ports[@]}" --profile robot.toml --idle-end 3 --wait 60 --out liveout \
+    --texture off -q > live.txt 2>&1 &
+  live_pid=$!
+  sleep 1  # its sockets bound (the simulator takes that long to build its world; a replay does not)
+  timeout 60 "$sim" replay drive.pcap --lidar-port "$base" --position-port $((base + 1)) > replay.txt 2>&1 ||
+    fail "replay failed: $(cat replay.txt)"
+  wait $live_pid || fail "live failed: $(cat live.txt)"
+  cat replay.txt live.txt
+  data=$(grep -oE '[0-9]+ data and' replay.txt | grep -oE '^[0-9]+')
+  position=$(grep -oE '[0-9]+ position packets over' replay.txt | grep -oE '^[0-9]+')
+  received=$(grep -E '^ +lidar ' live.txt | grep -oE '[0-9]+ received' | grep -oE '^[0-9]+')
+  lost=$(grep -E '^ +lidar ' live.txt | grep -oE '[0-9]+ lost' | grep -oE '^[0-9]+')
+  fixes=$(grep -E '^ +position ' live.txt | grep -oE '[0-9]+ received' | grep -oE '^[0-9]+')
+  frames=$(grep -oE '[0-9]+ frames over' live.txt | grep -oE '^[0-9]+')
+  voxels=$(grep -oE '[0-9]+ voxels registered' live.txt | grep -oE '^[0-9]+')
+  [[ $received -eq $data && $fixes -eq $position && $lost -eq 0 ]] ||
+    fail "sent $data data and $position position packets; received $received ($lost lost) and $fixes"
+  (( frames >= 79 )) || fail "$frames batches from an 8 s capture (80 sweeps)"
+  (( voxels > 100000 )) || fail "only $voxels voxels: the \$GPRMC navigation did not register the sweeps"
+  echo "PASS ($scenario)"
+  exit 0
+fi
 
 # The operator's end first (it waits for the robot), then the robot.
 "$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
   > live.txt 2>&1 &
 live_pid=$!
+sleep 1  # its sockets bound before the first packet
 timeout 120 "$sim" serve --seconds $seconds --drive route --camera-rate 1 --key robot.key "${ports[@]}" \
   --command-port $((base + 4)) "${faults[@]}" > serve.txt 2>&1 || fail "serve failed: $(cat serve.txt)"
 wait $live_pid || fail "live failed: $(cat live.txt)"

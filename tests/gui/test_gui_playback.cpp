@@ -30,6 +30,7 @@
 #include <QWheelEvent>
 
 #include "core/kitti_raw_reader.hpp"
+#include "core/link_recording.hpp"
 #include "core/map_store.hpp"
 #include "core/velodyne_pcap_source.hpp"
 #include "ui/terrain_scene.hpp"
@@ -454,6 +455,10 @@ TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
     QApplication::sendEvent(&w, &e);
   };
   auto speed = [&] { return w.connection()->robot_stats()->speed_mps; };
+  const fs::path recording = kOut / "live-recording";
+  fs::remove_all(recording);
+  const std::size_t batches_before = w.connection()->link()->health().batches;
+  ASSERT_TRUE(w.link_panel()->start_recording(QString::fromStdString(recording.string())));
   // It stands until driven.
   wait_for([] { return false; }, 1'000);
   EXPECT_LT(speed(), 0.05);
@@ -477,6 +482,13 @@ TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   EXPECT_GT(w.shown_voxels(), 10'000U);
   EXPECT_NE(w.link_panel()->text().indexOf(QStringLiteral("LiDAR")), -1);
   w.grab().save(QString::fromStdString((kOut / "gui-live.png").string()));
+  // What was recorded plays as a log: the batches that came while recording (a sweep or two
+  // either side: a recording starts and ends mid-rotation, and the counts are read a moment apart).
+  w.link_panel()->stop_recording();
+  const std::size_t recorded = w.connection()->link()->health().batches - batches_before;
+  LinkRecordingSource played(recording);
+  EXPECT_NEAR(static_cast<double>(played.size()), static_cast<double>(recorded), 3.0);
+  EXPECT_EQ(played.rig()->cameras.size(), 3U);
 }
 
 }  // namespace
