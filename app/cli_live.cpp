@@ -98,6 +98,12 @@ int run_live(const LiveArgs& args) {
               h.stream_connects, h.profile_received ? "received" : "missing", h.batches, h.batches_dropped,
               h.datagrams_dropped, h.images_late, h.images_too_old, h.sweeps_without_profile, source.batches_out_of_order());
   if (!h.last_error.empty()) std::printf("  last link error: %s\n", h.last_error.c_str());
+  if (const auto status = link.robot_status()) {
+    const RobotStatus& r = status->first;
+    std::printf("  robot: commands %llu accepted, %llu refused; %u dead-man stops; %.1f m/s\n",
+                static_cast<unsigned long long>(r.accepted), static_cast<unsigned long long>(r.refused()),
+                r.dead_man_stops, static_cast<double>(r.speed_mps));
+  }
   if (!args.build.out_dir.empty()) {
     const nlohmann::json j = {{"lidar", stream_json(h.lidar)},
                               {"position", stream_json(h.position)},

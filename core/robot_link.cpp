@@ -125,6 +125,14 @@ void RobotLink::receive_stream() {
             set_profile(std::move(p));
             continue;
           }
+          if (frame->type == StreamFrameType::kStatus) {
+            Diagnostics ignored;
+            if (const auto status = decode_robot_status(frame->payload, ignored, robot.text())) {
+              const std::lock_guard lock(mutex_);
+              status_ = {*status, t};
+            }
+            continue;
+          }
           Camera c;
           c.receive_ns = t;
           c.bytes = frame->payload.size();
@@ -237,6 +245,11 @@ LinkHealth RobotLink::health() const {
 std::optional<RobotProfile> RobotLink::profile() const {
   const std::lock_guard lock(mutex_);
   return profile_;
+}
+
+std::optional<std::pair<RobotStatus, std::int64_t>> RobotLink::robot_status() const {
+  const std::lock_guard lock(mutex_);
+  return status_;
 }
 
 std::shared_ptr<const RigCalibration> RobotLink::rig() const {

@@ -24,6 +24,7 @@
 #include "core/link_recording.hpp"
 #include "core/live_batch_assembler.hpp"
 #include "core/robot_profile.hpp"
+#include "core/robot_stream.hpp"
 #include "core/udp_socket.hpp"
 
 namespace terrascope {
@@ -61,6 +62,8 @@ class RobotLink {
 
   LinkHealth health() const;
   std::optional<RobotProfile> profile() const;  // given, or received on the stream
+  // The robot's latest status report (its command gate's counts, speed), with its receive time.
+  std::optional<std::pair<RobotStatus, std::int64_t>> robot_status() const;
   std::shared_ptr<const RigCalibration> rig() const;
   Diagnostics diagnostics() const;
   const RobotLinkConfig& config() const { return config_; }
@@ -105,6 +108,7 @@ class RobotLink {
   std::vector<std::unique_ptr<UdpSocket>> sockets_;
   std::atomic<std::shared_ptr<LinkRecorder>> recorder_;
   std::optional<StreamFrame> profile_frame_;  // the last one received (under mutex_)
+  std::optional<std::pair<RobotStatus, std::int64_t>> status_;
   std::vector<std::thread> threads_;
 };
 

@@ -1,6 +1,7 @@
 #include "core/robot_stream.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include "core/wire_bytes.hpp"
@@ -45,6 +46,39 @@ std::vector<std::byte> encode_camera_frame(const CameraFrame& frame) {
   return out;
 }
 
+std::vector<std::byte> encode_status_frame(const RobotStatus& r) {
+  std::vector<std::byte> out = frame_of(StreamFrameType::kStatus, kStatusPayloadBytes);
+  std::byte* p = out.data() + kStreamHeaderBytes;
+  const std::uint64_t counts[] = {r.accepted, r.malformed, r.forged, r.replayed, r.out_of_order, r.stale};
+  for (std::size_t i = 0; i < 6; ++i) wire::put(p + 8 * i, counts[i]);
+  wire::put(p + 48, r.dead_man_stops);
+  p[52] = static_cast<std::byte>((r.emergency_stopped ? 1U : 0U) | (r.driving ? 2U : 0U));
+  wire::put(p + 56, r.speed_mps);
+  return out;
+}
+
+std::optional<RobotStatus> decode_robot_status(std::span<const std::byte> payload, Diagnostics& diagnostics,
+                                               const std::string& where) {
+  if (payload.size() != kStatusPayloadBytes) {
+    diagnostics.warn(WarningKind::kBadRecord, where + ": robot status of " + std::to_string(payload.size()) +
+                                                  " bytes, not " + std::to_string(kStatusPayloadBytes));
+    return std::nullopt;
+  }
+  RobotStatus r;
+  std::uint64_t* counts[] = {&r.accepted, &r.malformed, &r.forged, &r.replayed, &r.out_of_order, &r.stale};
+  for (std::size_t i = 0; i < 6; ++i) *counts[i] = wire::get<std::uint64_t>(payload.data() + 8 * i);
+  r.dead_man_stops = wire::get<std::uint32_t>(payload.data() + 48);
+  const auto flags = std::to_integer<std::uint8_t>(payload[52]);
+  r.emergency_stopped = (flags & 1U) != 0;
+  r.driving = (flags & 2U) != 0;
+  r.speed_mps = wire::get<float>(payload.data() + 56);
+  if (!std::isfinite(r.speed_mps)) {
+    diagnostics.warn(WarningKind::kBadRecord, where + ": robot status with a speed that is not finite (byte 56)");
+    return std::nullopt;
+  }
+  return r;
+}
+
 std::optional<CameraFrame> decode_camera_frame(std::span<const std::byte> payload, Diagnostics& diagnostics,
                                                const std::string& where) {
   if (payload.size() <= kCameraHeaderBytes) {
@@ -77,8 +111,8 @@ std::optional<StreamFrame> RobotStreamReader::next() {
     throw ParseError(at + ": frame version " + std::to_string(std::to_integer<int>(h[4])) + ", this reads 1");
   }
   const auto type = std::to_integer<std::uint8_t>(h[5]);
-  if (type != static_cast<std::uint8_t>(StreamFrameType::kProfile) &&
-      type != static_cast<std::uint8_t>(StreamFrameType::kCameraJpeg)) {
+  if (type < static_cast<std::uint8_t>(StreamFrameType::kProfile) ||
+      type > static_cast<std::uint8_t>(StreamFrameType::kStatus)) {
     throw ParseError(at + ": unknown frame type " + std::to_string(type));
   }
   const auto length = wire::get<std::uint32_t>(h + 8);

@@ -2,7 +2,7 @@
 // The robot link's TCP stream (docs/robot-link.md): the robot listens (port 8311 by default)
 // and sends length-prefixed frames to the operator that connects — first its robot profile
 // (TOML text), then camera frames (JPEG, with the camera's index, a sequence number and the
-// exposure time). A 659 × 493 JPEG is larger than one UDP datagram, hence a stream.
+// exposure time) and now and then its status (what its command gate accepted and refused). A 659 × 493 JPEG is larger than one UDP datagram, hence a stream.
 
 #include <cstddef>
 #include <cstdint>
@@ -16,7 +16,7 @@
 
 namespace terrascope {
 
-enum class StreamFrameType : std::uint8_t { kProfile = 1, kCameraJpeg = 2 };
+enum class StreamFrameType : std::uint8_t { kProfile = 1, kCameraJpeg = 2, kStatus = 3 };
 
 inline constexpr std::size_t kStreamHeaderBytes = 12;
 inline constexpr std::size_t kMaxStreamPayloadBytes = 16U << 20;  // larger is a broken stream
@@ -32,6 +32,24 @@ struct CameraFrame {
   std::int64_t stamp_ns = 0;   // exposure time (the navigation clock)
   std::vector<std::byte> jpeg;
 };
+
+// What the robot's side of the command channel reports (about once a second): what its gate
+// made of the commands, whether it is stopped, how fast it goes.
+struct RobotStatus {
+  std::uint64_t accepted = 0, malformed = 0, forged = 0, replayed = 0, out_of_order = 0, stale = 0;
+  std::uint32_t dead_man_stops = 0;
+  bool emergency_stopped = false;
+  bool driving = false;  // driving by a valid command now
+  float speed_mps = 0.0F;
+  std::uint64_t refused() const { return malformed + forged + replayed + out_of_order + stale; }
+};
+inline constexpr std::size_t kStatusPayloadBytes = 64;
+
+std::vector<std::byte> encode_status_frame(const RobotStatus& status);
+// Nothing, with a counted kBadRecord warning, when the payload is not 64 bytes or the speed is
+// not finite.
+std::optional<RobotStatus> decode_robot_status(std::span<const std::byte> payload, Diagnostics& diagnostics,
+                                               const std::string& where);
 
 std::vector<std::byte> encode_stream_frame(StreamFrameType type, std::span<const std::byte> payload);
 std::vector<std::byte> encode_profile_frame(std::string_view profile_toml);

@@ -217,18 +217,24 @@ void LinkPanel::refresh() {
   } else {
     c = tr("No command key: view only (the robot profile names the key file).");
   }
-  if (const auto r = connection_->robot_stats()) {
-    c += tr(" Robot: %1 accepted, %2 refused (forged %3, replayed %4, stale %5, out of order %6); dead-man stops %7; "
-            "%8 m/s.")
-             .arg(r->commands.accepted)
-             .arg(r->commands.malformed + r->commands.forged + r->commands.replayed + r->commands.stale +
-                  r->commands.out_of_order)
-             .arg(r->commands.forged)
-             .arg(r->commands.replayed)
-             .arg(r->commands.stale)
-             .arg(r->commands.out_of_order)
-             .arg(r->dead_man_stops)
-             .arg(r->speed_mps, 0, 'f', 1);
+  // The robot's own word on the commands (its status frames): any robot that sends them.
+  if (const auto status = connection_->link()->robot_status()) {
+    const RobotStatus& r = status->first;
+    c += tr(" Robot (%1 s ago): %2 accepted, %3 refused (forged %4, replayed %5, stale %6, out of order %7, "
+            "malformed %8); dead-man stops %9; %10 m/s%11.")
+             .arg(static_cast<double>(now - status->second) * 1e-9, 0, 'f', 1)
+             .arg(r.accepted)
+             .arg(r.refused())
+             .arg(r.forged)
+             .arg(r.replayed)
+             .arg(r.stale)
+             .arg(r.out_of_order)
+             .arg(r.malformed)
+             .arg(r.dead_man_stops)
+             .arg(static_cast<double>(r.speed_mps), 0, 'f', 1)
+             .arg(r.emergency_stopped ? tr(", EMERGENCY STOPPED") : QString());
+  } else {
+    c += tr(" The robot sends no status: what it accepted is not known here.");
   }
   commands_->setText(c);
 }

@@ -283,6 +283,19 @@ void SimRobot::run() {
         }
       }
     }
+    if (i % 5 == 4 && !m.link_down.load()) {  // twice a second: what the gate made of the commands
+      RobotStatus status;
+      {
+        const std::lock_guard lock(m.mutex);
+        const CommandGateCounts& c = m.gate.counts();
+        status = {.accepted = c.accepted, .malformed = c.malformed, .forged = c.forged, .replayed = c.replayed,
+                  .out_of_order = c.out_of_order, .stale = c.stale,
+                  .dead_man_stops = static_cast<std::uint32_t>(m.stats.dead_man_stops),
+                  .emergency_stopped = m.gate.emergency_stopped(), .driving = driving,
+                  .speed_mps = static_cast<float>(sim.vehicle().speed_mps())};
+      }
+      m.queue_frame(encode_status_frame(status));
+    }
     const std::lock_guard lock(m.mutex);
     ++m.stats.batches;
     m.stats.packets += sim.packets().size();

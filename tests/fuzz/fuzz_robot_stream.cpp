@@ -1,6 +1,7 @@
 // Fuzz target: arbitrary bytes as the robot's TCP stream, fed in uneven pieces: frames come out
 // whole or the stream is refused with a ParseError; camera frames and profiles in it decode or
 // are refused with their own errors, never anything else.
+#include <cmath>
 #include <cstdlib>
 #include <span>
 #include <string_view>
@@ -21,7 +22,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       piece = piece * 3 + 1;
       while (auto frame = reader.next()) {
         if (frame->payload.size() > terrascope::kMaxStreamPayloadBytes) std::abort();
-        if (frame->type == terrascope::StreamFrameType::kCameraJpeg) {
+        if (frame->type == terrascope::StreamFrameType::kStatus) {
+          terrascope::Diagnostics diag;
+          const auto r = terrascope::decode_robot_status(frame->payload, diag, "fuzz");
+          if (r && !std::isfinite(r->speed_mps)) std::abort();
+        } else if (frame->type == terrascope::StreamFrameType::kCameraJpeg) {
           terrascope::Diagnostics diag;
           const auto f = terrascope::decode_camera_frame(frame->payload, diag, "fuzz");
           if (!f && diag.total() != 1) std::abort();

@@ -481,6 +481,13 @@ TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   EXPECT_TRUE(h.stream_connected);
   EXPECT_GT(w.shown_voxels(), 10'000U);
   EXPECT_NE(w.link_panel()->text().indexOf(QStringLiteral("LiDAR")), -1);
+  // The robot's own status over the link says the same as the robot.
+  ASSERT_TRUE(wait_for([&] { return w.connection()->link()->robot_status().has_value(); }, 5'000));
+  const RobotStatus reported = w.connection()->link()->robot_status()->first;
+  EXPECT_TRUE(reported.emergency_stopped);
+  EXPECT_GT(reported.accepted, 20U);
+  EXPECT_EQ(reported.refused(), 0U);
+  EXPECT_NE(w.link_panel()->text().indexOf(QStringLiteral("EMERGENCY STOPPED")), -1);
   w.grab().save(QString::fromStdString((kOut / "gui-live.png").string()));
   // What was recorded plays as a log: the batches that came while recording (a sweep or two
   // either side: a recording starts and ends mid-rotation, and the counts are read a moment apart).

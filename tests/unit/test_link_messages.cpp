@@ -141,6 +141,27 @@ TEST(RobotStream, ABrokenStreamIsAParseErrorNamingTheOffset) {
   EXPECT_EQ(diag.count(WarningKind::kBadRecord), 1U);
 }
 
+TEST(RobotStream, TheRobotsStatusRoundTrips) {
+  RobotStatus r{.accepted = 1234, .malformed = 1, .forged = 2, .replayed = 3, .out_of_order = 4, .stale = 5,
+                .dead_man_stops = 6, .emergency_stopped = true, .driving = false, .speed_mps = 1.25F};
+  RobotStreamReader reader;
+  reader.feed(encode_status_frame(r));
+  const auto frame = reader.next();
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_EQ(frame->type, StreamFrameType::kStatus);
+  Diagnostics diag;
+  const auto back = decode_robot_status(frame->payload, diag, "test");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->accepted, 1234U);
+  EXPECT_EQ(back->refused(), 15U);
+  EXPECT_EQ(back->dead_man_stops, 6U);
+  EXPECT_TRUE(back->emergency_stopped);
+  EXPECT_FALSE(back->driving);
+  EXPECT_EQ(back->speed_mps, 1.25F);
+  EXPECT_FALSE(decode_robot_status(std::span(frame->payload).first(63), diag, "short").has_value());
+  EXPECT_EQ(diag.count(WarningKind::kBadRecord), 1U);
+}
+
 RobotProfile a_profile() {
   RobotProfile p;
   p.name = "rover-7";
