@@ -58,7 +58,8 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
   estop_->setCheckable(true);
   estop_->setFocusPolicy(Qt::NoFocus);
   estop_->setStyleSheet(QStringLiteral("QPushButton { background: #b3261e; color: white; font-weight: bold; padding: 8px; }"
-                                       "QPushButton:checked { background: #601410; }"));
+                                       "QPushButton:checked { background: #601410; }"
+                                       "QPushButton:disabled { background: #d9b3b0; color: #f5f5f5; }"));
   connect(estop_, &QPushButton::toggled, this, [this](bool on) {
     if (connection_ && connection_->commands()) connection_->commands()->set_emergency_stop(on);
     estop_->setText(on ? tr("STOPPED — click to release") : tr("EMERGENCY STOP (Esc)"));

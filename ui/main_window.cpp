@@ -138,7 +138,9 @@ void MainWindow::build_docks() {
   QDockWidget* stats_dock = dock(tr("Statistics"), QStringLiteral("statistics"), stats_, Qt::BottomDockWidgetArea);
   link_panel_ = new LinkPanel(this);
   link_dock_ = dock(tr("Robot link"), QStringLiteral("robot_link"), link_panel_, Qt::RightDockWidgetArea);
-  tabifyDockWidget(findChild<QDockWidget*>(QStringLiteral("telemetry")), link_dock_);
+  QDockWidget* telemetry_dock = findChild<QDockWidget*>(QStringLiteral("telemetry"));
+  tabifyDockWidget(telemetry_dock, link_dock_);
+  telemetry_dock->raise();  // a live session raises the link
   splitDockWidget(camera_dock, stats_dock, Qt::Horizontal);
   resizeDocks({camera_dock, stats_dock}, {640, 640}, Qt::Horizontal);
   resizeDocks({camera_dock}, {230}, Qt::Vertical);

@@ -67,7 +67,7 @@ TOML
 fi
 
 # The operator's end first (it waits for the robot), then the robot.
-"$cli" live --connect 127.0.0.1 "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
+"$cli" live --connect 127.0.0.1 --seconds $seconds "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
   > live.txt 2>&1 &
 live_pid=$!
 sleep 1  # its sockets bound before the first packet
