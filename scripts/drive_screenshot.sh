@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Drives the simulated robot for half a minute in the application under Xvfb with scripted key
+# Drives the simulated robot for a minute in the application under Xvfb with scripted key
 # presses (xdotool), then saves a screenshot: the by-eye check of live teleoperation.
 #   scripts/drive_screenshot.sh OUT.png [TERRASCOPE]
 set -euo pipefail
@@ -8,16 +8,22 @@ app=${2:-$(cd "$(dirname "$0")/.." && pwd)/build/dev/app/terrascope}
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/xdg-$UID}
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 xvfb-run -a -s '-screen 0 1280x800x24' bash -c '
-  "$0" --screenshot "$1" --live-seconds 38 &
+  "$0" --screenshot "$1" --live-seconds 72 &
   app=$!
   sleep 8                                        # the robot comes up, the link connects
   win=$(xdotool search --sync --onlyvisible --name "Terrascope" | head -1)
   xdotool windowfocus --sync "$win"    # no window manager: focus it directly
   hold() { xdotool keydown "$1"; sleep "$2"; xdotool keyup "$1"; }
   hold w 16                                      # down the street at 2 m/s
+  hold s 1.5                                     # brake
+  sleep 1
+  hold s 10                                      # back up
+  hold w 1.5                                     # brake
+  sleep 1
+  hold w 20                                      # and down the street again
   xdotool keydown w; hold a 0.6; xdotool keyup w  # a touch left
-  hold w 6
-  hold s 1                                       # brake
+  hold w 4
+  hold s 1.5                                     # brake
   sleep 3                                        # released: standing, the link still streaming
   wait $app
 ' "$app" "$out"
