@@ -48,7 +48,7 @@ struct LinkHealth {
   bool profile_received = false;
   std::size_t batches = 0;                   // handed to the pipeline
   std::size_t batches_dropped = 0;           // waited too long for the pipeline: the oldest go first
-  std::size_t sweeps_without_profile = 0;    // complete sweeps before the robot's profile came
+  std::size_t sweeps_without_profile = 0;    // complete sweeps that waited 3 s for the robot's profile in vain
   std::size_t datagrams_dropped = 0;         // the receive queue overflowed (the assembler lagged)
   std::size_t images_late = 0;     // came after their batch had gone: they go with the next one
   std::size_t images_too_old = 0;  // came more than 2 s after their batch: dropped

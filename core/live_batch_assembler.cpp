@@ -22,6 +22,7 @@ void heard(StreamHealth& s, RateMeter& rate, std::size_t bytes, std::int64_t now
 }
 
 constexpr std::int64_t kHoldNs = 20'000'000;  // a quiet LiDAR stream releases its held packets
+constexpr std::int64_t kProfileWaitNs = 3'000'000'000;
 constexpr std::int64_t kImageTooOldNs = 2'000'000'000;
 constexpr std::int64_t kCameraSilenceNs = 2'000'000'000;  // a camera quiet this long is not waited for
 
@@ -207,13 +208,18 @@ std::vector<SensorBatch> LiveBatchAssembler::poll(std::int64_t now_ns) {
     held_.erase(held_.begin());
   }
   std::vector<SensorBatch> out;
-  while (!pending_.empty() && ready(pending_.front(), now_ns)) {
-    PendingSweep p = std::move(pending_.front());
-    pending_.pop_front();
+  while (!pending_.empty()) {
     if (!rig_) {
+      // The profile comes on the stream, which may connect a moment after the first packets:
+      // sweeps wait for it a while, then go unregistered (counted).
+      if (now_ns - pending_.front().completed_ns < kProfileWaitNs) break;
+      pending_.pop_front();
       ++health_.sweeps_without_profile;
       continue;
     }
+    if (!ready(pending_.front(), now_ns)) break;
+    PendingSweep p = std::move(pending_.front());
+    pending_.pop_front();
     out.push_back(make_batch(std::move(p)));
   }
   return out;

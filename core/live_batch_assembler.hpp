@@ -42,7 +42,8 @@ class LiveBatchAssembler {
  public:
   explicit LiveBatchAssembler(AssemblerConfig config = {});
 
-  // Sweeps completed before there is a rig are counted and dropped (nothing to register them by).
+  // Sweeps completed before there is a rig wait up to 3 s for one (the profile comes on the
+  // stream), then are counted and dropped (nothing to register them by).
   void set_rig(std::shared_ptr<const RigCalibration> rig) { rig_ = std::move(rig); }
   bool has_rig() const { return rig_ != nullptr; }
 

@@ -181,6 +181,32 @@ TEST(LiveBatchAssembler, ASweepWaitsForItsNavigationThenGoesWithoutAfterTheWait)
   }
 }
 
+TEST(LiveBatchAssembler, SweepsWaitForTheProfileThenGoUnregistered) {
+  sim::SimSource s(short_drive(1.0));
+  std::vector<SensorBatch> want;
+  const std::vector<Sent> sent = what_the_robot_sends(s, want);
+  LiveBatchAssembler a;  // no rig yet
+  for (const Sent& x : sent) {
+    if (x.kind == 0) a.on_lidar(x.bytes, x.t);
+    if (x.kind == 1) a.on_nav(x.bytes, x.t);
+    EXPECT_TRUE(a.poll(x.t).empty());
+  }
+  const std::int64_t end = sent.back().t;
+  a.set_rig(s.rig());  // the profile, 1 s late: every complete sweep still becomes a batch
+  EXPECT_EQ(a.poll(end).size(), want.size() - 1);
+  EXPECT_EQ(a.health(end).sweeps_without_profile, 0U);
+  LiveBatchAssembler b;  // a profile that never comes
+  for (const Sent& x : sent) {
+    if (x.kind == 0) b.on_lidar(x.bytes, x.t);
+  }
+  EXPECT_TRUE(b.poll(end + 2'000 * kMs).empty());
+  EXPECT_EQ(b.health(end).sweeps_without_profile, 0U);
+  (void)b.poll(end + 4'000 * kMs);
+  // All of the simulator's sweeps: this quiet poll also lets the packets held for reordering
+  // go, among them the first of the rotation after the last, which completes that one too.
+  EXPECT_EQ(b.health(end).sweeps_without_profile, want.size());
+}
+
 TEST(LiveBatchAssembler, PositionPacketsStandInWithoutANavigationStream) {
   sim::SimSource s(short_drive(3.0));
   LiveBatchAssembler a;
