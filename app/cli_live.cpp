@@ -94,7 +94,7 @@ int run_live(const LiveArgs& args) {
               stream_line("position", h.position).c_str(), stream_line("nav", h.nav).c_str(),
               stream_line("cameras", h.camera).c_str());
   std::printf("  stream connections %zu, profile %s; batches %zu handed on, %zu dropped by the link; %zu datagrams "
-              "dropped; %zu images late (%zu too old); %zu sweeps before the profile; %zu batches out of time order\n",
+              "dropped; %zu images late (%zu too old); %zu sweeps without a profile; %zu batches out of time order\n",
               h.stream_connects, h.profile_received ? "received" : "missing", h.batches, h.batches_dropped,
               h.datagrams_dropped, h.images_late, h.images_too_old, h.sweeps_without_profile, source.batches_out_of_order());
   if (!h.last_error.empty()) std::printf("  last link error: %s\n", h.last_error.c_str());
