@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/LU>
 
 namespace terrascope {
 
@@ -51,14 +52,34 @@ Eigen::Matrix3d attitude_on_ground(const Eigen::Vector3d& n, double heading_rad)
 bool Trajectory::append(std::int64_t stamp_ns, const Eigen::Isometry3d& T_world_imu) {
   if (!samples_.empty() && stamp_ns <= samples_.back().stamp_ns) return false;
   if (!T_world_imu.matrix().allFinite()) return false;
-  samples_.push_back({stamp_ns, Eigen::Quaterniond(T_world_imu.linear()).normalized(), T_world_imu.translation(),
-                      T_world_imu.translation()});
+  const Eigen::Quaterniond q = Eigen::Quaterniond(T_world_imu.linear()).normalized();
+  samples_.push_back({stamp_ns, q, q, T_world_imu.translation(), T_world_imu.translation()});
   while (samples_.size() > 2 && samples_.front().stamp_ns < stamp_ns - config_.keep_ns) {
     samples_.pop_front();
   }
   smooth_tail();
   return true;
 }
+
+namespace {
+
+// The rotation vector (axis · angle, angle in [0, π]) of a unit quaternion, and back.
+Eigen::Vector3d rotation_log(const Eigen::Quaterniond& q) {
+  const double sign = q.w() < 0.0 ? -1.0 : 1.0;  // q and −q are the same rotation
+  const Eigen::Vector3d v = sign * q.vec();
+  const double s = v.norm();
+  if (s < 1e-12) return 2.0 * v;
+  return (2.0 * std::atan2(s, sign * q.w()) / s) * v;
+}
+
+Eigen::Quaterniond rotation_exp(const Eigen::Vector3d& r) {
+  const double angle = r.norm();
+  if (angle < 1e-12) return Eigen::Quaterniond(1.0, 0.5 * r.x(), 0.5 * r.y(), 0.5 * r.z()).normalized();
+  const Eigen::Vector3d v = (std::sin(0.5 * angle) / angle) * r;
+  return {std::cos(0.5 * angle), v.x(), v.y(), v.z()};
+}
+
+}  // namespace
 
 void Trajectory::smooth_tail() {
   const std::int64_t w = config_.smoothing_half_window_ns;
@@ -73,22 +94,40 @@ void Trajectory::smooth_tail() {
     while (lo > 0 && samples_[lo - 1].stamp_ns >= ti - w) --lo;
     while (hi + 1 < samples_.size() && samples_[hi + 1].stamp_ns <= ti + w) ++hi;
     const std::size_t n = hi - lo + 1;
+    Sample& s = samples_[i];
     if (n < static_cast<std::size_t>(std::max(config_.smoothing_min_samples, 2))) {
-      samples_[i].t = samples_[i].t_raw;
+      s.t = s.t_raw;
+      s.q = s.q_raw;
       continue;
     }
-    // Least squares x(τ) = a + b·τ with τ = t − t_i; the smoothed position is a.
-    double st = 0, stt = 0;
-    Eigen::Vector3d sx = Eigen::Vector3d::Zero(), stx = Eigen::Vector3d::Zero();
+    // Least squares x(τ) = a + b·τ (+ c·τ²) with τ = t − t_i; the smoothed position is a. The
+    // attitude the same way in the tangent space at the sample: r_j = log(q_i⁻¹ q_j), smoothed
+    // q_i·exp(a).
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Matrix<double, 3, 6> rhs = Eigen::Matrix<double, 3, 6>::Zero();  // rows: τ⁰, τ¹, τ²; columns: x, r
+    const Eigen::Quaterniond qi_inv = s.q_raw.conjugate();
     for (std::size_t j = lo; j <= hi; ++j) {
       const double tau = static_cast<double>(samples_[j].stamp_ns - ti) * 1e-9;
-      st += tau, stt += tau * tau;
-      sx += samples_[j].t_raw;
-      stx += tau * samples_[j].t_raw;
+      const Eigen::Vector3d powers(1.0, tau, tau * tau);
+      normal += powers * powers.transpose();
+      Eigen::Matrix<double, 1, 6> value;
+      value << samples_[j].t_raw.transpose(),
+          config_.smooth_attitude ? Eigen::RowVector3d(rotation_log(qi_inv * samples_[j].q_raw).transpose()) : Eigen::RowVector3d::Zero();
+      rhs += powers * value;
     }
-    const double dn = static_cast<double>(n);
-    const double det = dn * stt - st * st;
-    samples_[i].t = det > 1e-12 ? ((stt * sx - st * stx) / det).eval() : (sx / dn).eval();
+    Eigen::Matrix<double, 1, 6> fit;  // the polynomial's value at τ = 0
+    if (config_.smoothing_order >= 2) {
+      fit = (normal.inverse() * rhs).row(0);
+    } else {
+      fit = (normal.topLeftCorner<2, 2>().inverse() * rhs.topRows<2>()).row(0);
+    }
+    if (!fit.allFinite()) {
+      s.t = s.t_raw;
+      s.q = s.q_raw;
+      continue;
+    }
+    s.t = fit.head<3>().transpose();
+    s.q = config_.smooth_attitude ? (s.q_raw * rotation_exp(fit.tail<3>().transpose())).normalized() : s.q_raw;
   }
 }
 

@@ -38,12 +38,20 @@ struct TrajectoryConfig {
   std::int64_t max_interpolation_gap_ns = 300'000'000;
   // Samples older than this behind the newest are dropped, so memory stays bounded.
   std::int64_t keep_ns = 60'000'000'000;
-  // Positions are smoothed by a local linear fit over the samples within this of each one
-  // (unbiased for steady motion, one-sided at the newest end), where at least
-  // smoothing_min_samples fall in the window: a 100 Hz GPS/IMU's sample-to-sample noise is
-  // averaged out; a 10 Hz INS solution (KITTI's OXTS) is already smooth and left alone.
-  std::int64_t smoothing_half_window_ns = 100'000'000;
-  int smoothing_min_samples = 9;
+  // Poses are smoothed by a local polynomial fit (order 1: linear, 2: quadratic) over the
+  // samples within this of each one — positions, and attitudes in the tangent space at the
+  // sample — where at least smoothing_min_samples fall in the window: a 100 Hz GPS/IMU's
+  // sample-to-sample noise is averaged out (a quadratic follows the 1.9 m/s² of a corner
+  // without lagging it), a 10 Hz INS solution (KITTI's OXTS, 11 samples a second) is already
+  // smooth and left alone. The fit is centred where samples follow, one-sided at the newest end:
+  // the pipeline holds a batch back until the navigation reaches past it (nav_lookahead_ns).
+  std::int64_t smoothing_half_window_ns = 500'000'000;
+  int smoothing_min_samples = 51;
+  int smoothing_order = 2;
+  // Attitudes too. Off: a route's corners start with a step in yaw rate (0 → 0.48 rad/s on the
+  // simulator), which any fit over the window rounds off — by 3/16·w·ω/2 ≈ 22 mrad at ±0.5 s,
+  // 40 times the simulated IMU's 0.5 mrad of noise (1–2 m at 60 m on the sanity test's drive).
+  bool smooth_attitude = false;
 };
 
 // Time-ordered T_world_imu samples, interpolated at any time (lerp + slerp).
@@ -65,7 +73,8 @@ class Trajectory {
  private:
   struct Sample {
     std::int64_t stamp_ns;
-    Eigen::Quaterniond q;
+    Eigen::Quaterniond q;   // smoothed
+    Eigen::Quaterniond q_raw;
     Eigen::Vector3d t;      // smoothed
     Eigen::Vector3d t_raw;  // as appended
   };

@@ -44,7 +44,7 @@ void Registration::ingest_nav(const std::vector<NavSample>& nav) {
   }
 }
 
-BatchRejection Registration::judge_window(std::int64_t first_ns, std::int64_t last_ns) const {
+BatchRejection Registration::judge_window(std::int64_t first_ns, std::int64_t last_ns, std::int64_t horizon_ns) const {
   // The accepted samples the first and last firing interpolate between: the last one at or
   // before the first firing, and the first one at or after the last firing. Without one, the
   // trajectory extrapolates from the other side and the firing time itself bounds the span.
@@ -61,7 +61,7 @@ BatchRejection Registration::judge_window(std::int64_t first_ns, std::int64_t la
   BatchRejection worst = BatchRejection::kNone;
   bool rejected_after = false;
   it = std::lower_bound(nav_verdicts_.begin(), nav_verdicts_.end(), span_begin_ns + 1, before_time);
-  for (; it != nav_verdicts_.end(); ++it) {
+  for (; it != nav_verdicts_.end() && it->stamp_ns <= horizon_ns; ++it) {
     if (it->accepted) {
       if (rejected_after) return BatchRejection::kNavRejectedAcross;
       if (it->stamp_ns >= last_ns) break;  // the end of the span
@@ -87,12 +87,16 @@ BatchRegistration Registration::process(const SensorBatch& batch) {
   // 1. Navigation: sanity-check the samples and extend the trajectory with the good ones
   //    (geodetic → ENU, OXTS attitude).
   ingest_nav(batch.nav);
+  ingest_nav(batch.nav_ahead);  // for the trajectory's smoothing only: judged below as unseen
 
   // 2. A batch whose poses span a navigation glitch registers nothing: its points would be
   //    smeared into the map.
   const auto& firings = batch.lidar.firings;
-  out.rejection = judge_window(firings.empty() ? batch.stamp_ns : firings.front().stamp_ns,
-                               firings.empty() ? batch.stamp_ns : firings.back().stamp_ns);
+  const std::int64_t first_ns = firings.empty() ? batch.stamp_ns : firings.front().stamp_ns;
+  const std::int64_t last_ns = firings.empty() ? batch.stamp_ns : firings.back().stamp_ns;
+  std::int64_t horizon_ns = last_ns;  // the batch's own samples, not nav_ahead
+  for (const NavSample& n : batch.nav) horizon_ns = std::max(horizon_ns, n.stamp_ns);
+  out.rejection = judge_window(first_ns, last_ns, horizon_ns);
   if (out.rejection != BatchRejection::kNone) {
     out.rejected = true;
     out.points_rejected = out.points_sensed;

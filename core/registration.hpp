@@ -85,7 +85,7 @@ class Registration {
     bool accepted;
   };
   void ingest_nav(const std::vector<NavSample>& nav);
-  BatchRejection judge_window(std::int64_t first_ns, std::int64_t last_ns) const;
+  BatchRejection judge_window(std::int64_t first_ns, std::int64_t last_ns, std::int64_t horizon_ns) const;
 
   RegistrationConfig config_;
   FlagMap flag_map_;

@@ -48,6 +48,10 @@ struct SensorBatch {
   LidarSweep lidar;
   std::vector<CameraImage> images;
   std::vector<NavSample> nav;  // samples covering the batch, in time order
+  // Samples after `nav` that a log already holds (the next batches'), for the trajectory's
+  // smoothing only (TrajectoryConfig): with them a batch's last firings and images take poses
+  // smoothed on both sides. Empty where the future is unknown (live).
+  std::vector<NavSample> nav_ahead;
   std::shared_ptr<const RigCalibration> rig;
   std::size_t packets = 0;  // sensor data packets the sweep was decoded from (0: not from packets)
 };

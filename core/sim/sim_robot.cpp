@@ -189,6 +189,7 @@ void SimRobot::run() {
   auto restarting = [&](std::int64_t t) { return restart_at >= 0 && t >= restart_at && t < restart_at + kRestartPauseNs; };
   SimConfig sc = m.config.sim;
   sc.start_stamp_ns = start_ns;
+  sc.nav_lookahead_s = 0.0;  // it drives by commands that have not come yet
   SimSource sim(sc);
   bool driving = false;
   bool restarted = false;

@@ -1,5 +1,6 @@
 #include "core/sim/sim_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/sim/sim_camera.hpp"
@@ -115,8 +116,10 @@ SensorBatch SimSource::read(std::size_t i) {
       batch.index = i;
       batch.stamp_ns = sweep.stamp_ns;
       batch.rig = rig_;
-      vehicle_->advance_to(end + 20'000'000);
+      const auto ahead_ns = static_cast<std::int64_t>(std::llround(config_.nav_lookahead_s * 1e9));
+      vehicle_->advance_to(end + 20'000'000 + std::max<std::int64_t>(ahead_ns, 0));
       batch.nav = nav_between(begin - 10'000'000, end + 10'000'000);
+      if (ahead_ns > 0) batch.nav_ahead = nav_between(end + 10'000'001, end + 10'000'000 + ahead_ns);
       batch.images = images_between(begin, end);
       truth_.glitches = nav_.glitches_between(begin, end);
       batch.lidar = std::move(sweep);

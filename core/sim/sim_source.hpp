@@ -31,6 +31,9 @@ struct SimConfig {
   bool render_cameras = true;
   double camera_rate_hz = 2.0;  // all three cameras; see the README for what fits in real time
   int render_threads = 2;
+  // How far past its window a batch's nav_ahead reaches (the trajectory's smoothing half window
+  // + 20 ms); 0: none (a robot on the network does not know its future).
+  double nav_lookahead_s = 0.52;
   Geodetic anchor{37.5583, 126.9988, 40.0};  // the world origin on Earth (Dongguk University)
   std::int64_t start_stamp_ns = 1'767'225'600'000'000'000;  // 2026-01-01T00:00:00Z
 };

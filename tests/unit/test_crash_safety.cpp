@@ -37,8 +37,10 @@ struct ChildRun {
   int status = 0;
 };
 
-// Runs the CLI with `args`, kills it with SIGKILL `kill_after_s` after it started (if still
-// running), and collects its "durable N" lines.
+// Runs the CLI with `args`, kills it with SIGKILL `kill_after_s` after its first "durable N"
+// line (if still running; start-up — the simulated world, the first batches held back for
+// their navigation — takes a few seconds that vary with the machine's load), and collects
+// those lines. `give_up_s` counts from the start.
 // `file_size_limit` > 0 runs the child under RLIMIT_FSIZE (a full disk, without privileges).
 ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s, double give_up_s,
                       rlim_t file_size_limit = 0, const fs::path& err_file = "/dev/null") {
@@ -69,7 +71,7 @@ ChildRun run_and_kill(const std::vector<std::string>& args, double kill_after_s,
   auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
   bool open = true;
   while (open) {
-    if (!run.killed && seconds() >= kill_after_s) {
+    if (!run.killed && !run.durable_at_s.empty() && seconds() >= run.durable_at_s.front() + kill_after_s) {
       ::kill(pid, SIGKILL);
       run.killed = true;
     }
@@ -111,13 +113,13 @@ TEST(CrashSafety, SigkillAtRandomPointsLosesNoDurableBatch) {
   for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(map.string() + suffix);
 
   std::mt19937 rng(20261217);
-  std::uniform_real_distribution<double> when(2.0, 7.0);
+  std::uniform_real_distribution<double> when(0.5, 5.0);  // after the first durable batch
   std::vector<std::int64_t> all_durable;
   for (int round = 0; round < 3; ++round) {
     const double kill_at = when(rng);
     const ChildRun run =
         run_and_kill({"build", "--sim", "30", "--map", map.string(), "--texture", "cpu"}, kill_at, 120.0);
-    SCOPED_TRACE("round " + std::to_string(round) + ", kill after " + std::to_string(kill_at) + " s");
+    SCOPED_TRACE("round " + std::to_string(round) + ", killed " + std::to_string(kill_at) + " s after the first durable batch");
     ASSERT_TRUE(run.killed) << "the child ended before the kill (status " << run.status << ")";
     ASSERT_TRUE(WIFSIGNALED(run.status) && WTERMSIG(run.status) == SIGKILL);
     ASSERT_GE(run.durable.size(), 3U) << "the child reported too little before the kill to test anything";

@@ -26,9 +26,9 @@ std::vector<GroundScores> evaluate(const std::string& drive) {
 
 TEST(GroundAccuracy, DefaultDrive) {
   const std::vector<GroundScores> s = evaluate("default");
-  // Measured at seed 1: paper 83.98 / 94.65 / 88.99, local 93.59 / 99.95 / 96.66 (with the
-  // trajectory smoothed: 16 % fewer voxels, the ground a layer thinner; before, 94.06 / 99.95 /
-  // 96.91 over 4.04 M voxels).
+  // Measured at seed 1: paper 84.00 / 94.80 / 89.07, local 93.45 / 99.95 / 96.59 (positions
+  // fitted by a quadratic over ±0.5 s; with a linear ±0.1 s fit 93.59 / 99.95 / 96.66; unsmoothed
+  // 94.06 / 99.95 / 96.91 over 4.04 M voxels, the ground a layer thicker).
   EXPECT_EQ(s[1].unlabeled, 0U);
   EXPECT_GT(s[1].precision(), 93.3);
   EXPECT_GT(s[1].recall(), 99.8);
@@ -39,8 +39,8 @@ TEST(GroundAccuracy, DefaultDrive) {
 
 TEST(GroundAccuracy, HillyDrive) {
   const std::vector<GroundScores> s = evaluate("hilly");
-  // Measured at seed 1: paper 76.79 / 93.13 / 84.17, local 94.02 / 99.77 / 96.81 (smoothed
-  // trajectory; before, 94.53 / 99.75 / 97.07).
+  // Measured at seed 1: paper 76.40 / 92.98 / 83.88, local 93.92 / 99.79 / 96.77 (quadratic
+  // ±0.5 s; linear ±0.1 s 94.02 / 99.77 / 96.81; unsmoothed 94.53 / 99.75 / 97.07).
   EXPECT_GT(s[1].precision(), 93.7);
   EXPECT_GT(s[1].recall(), 99.5);
   EXPECT_GT(s[1].f1(), 96.5);

@@ -123,8 +123,8 @@ TEST(Trajectory, SmoothsA100HzTracksNoiseButNotSteadyMotionOrA10HzTrack) {
     T.translation() = Eigen::Vector3d(3.87 * t, 1.0 - 0.5 * t, 40.0 + 0.1 * t);  // steady motion
     return T;
   };
-  // 100 Hz with ±2 cm of alternating noise (the worst case for a 21-sample window: it averages
-  // to ±2 cm / 21 in the middle, more at the newest end where the window is one-sided).
+  // 100 Hz with ±2 cm of alternating noise (the worst case for a polynomial fit: it averages to
+  // a fraction of ±2 cm in the middle, more at the newest end where the window is one-sided).
   Trajectory noisy;
   Trajectory clean;
   for (int i = 0; i <= 200; ++i) {
@@ -141,7 +141,7 @@ TEST(Trajectory, SmoothsA100HzTracksNoiseButNotSteadyMotionOrA10HzTrack) {
   }
   EXPECT_LT((clean.pose_at(2'000'000'000)->translation() - at(2.0).translation()).norm(), 1e-9);  // newest end
   EXPECT_LT((noisy.pose_at(2'000'000'000)->translation() - at(2.0).translation()).norm(), 0.02);
-  // 10 Hz (KITTI's OXTS, already a filtered solution): 3 samples in a window, left as they are.
+  // 10 Hz (KITTI's OXTS, already a filtered solution): 11 samples in a window, left as they are.
   Trajectory slow;
   for (int i = 0; i <= 20; ++i) {
     Eigen::Isometry3d T = at(i * 0.1);
@@ -149,6 +149,51 @@ TEST(Trajectory, SmoothsA100HzTracksNoiseButNotSteadyMotionOrA10HzTrack) {
     slow.append(static_cast<std::int64_t>(i) * 100'000'000, T);
   }
   EXPECT_NEAR(slow.pose_at(1'000'000'000)->translation().z(), at(1.0).translation().z() + 0.02, 1e-12);
+}
+
+TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsAttitudeOnlyWhenAsked) {
+  // A corner of radius 8 m at 3.87 m/s (1.87 m/s² sideways, 0.48 rad/s of yaw), sampled at
+  // 100 Hz. A linear fit over ±0.5 s would cut the corner by a·w²/6 ≈ 7.8 cm; the quadratic
+  // follows it. Attitude smoothing (off by default) follows a steady turn without lag.
+  const double r = 8.0, v = 3.87, omega = v / r;
+  auto at = [&](double t) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(r * std::sin(omega * t), r - r * std::cos(omega * t), 40.0);
+    T.linear() = Eigen::AngleAxisd(omega * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    return T;
+  };
+  // ±0.03° of alternating roll and yaw noise on every other sample.
+  const double noise = 0.0005;
+  TrajectoryConfig smoothing_attitude;
+  smoothing_attitude.smooth_attitude = true;
+  Trajectory clean, noisy, noisy_smoothed(smoothing_attitude), clean_smoothed(smoothing_attitude);
+  for (int i = 0; i <= 300; ++i) {
+    const double t = i * 0.01;
+    const double e = i % 2 == 0 ? noise : -noise;
+    Eigen::Isometry3d T = at(t);
+    T.linear() = T.linear() * Eigen::AngleAxisd(e, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                 Eigen::AngleAxisd(e, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const auto stamp = static_cast<std::int64_t>(i) * 10'000'000;
+    clean.append(stamp, at(t));
+    noisy.append(stamp, T);
+    noisy_smoothed.append(stamp, T);
+    clean_smoothed.append(stamp, at(t));
+  }
+  auto angle_error = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+    return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
+  };
+  for (const double t : {0.8, 1.5, 2.2}) {
+    const auto stamp = static_cast<std::int64_t>(std::llround(t * 1e9));
+    EXPECT_LT((clean.pose_at(stamp)->translation() - at(t).translation()).norm(), 0.002) << t;
+    // Left as measured: 0.0005 · √2 ≈ 0.0007 rad off.
+    EXPECT_NEAR(angle_error(*noisy.pose_at(stamp), at(t)), noise * std::sqrt(2.0), 1e-5) << t;
+    // Smoothed: the alternating noise averages out over 101 samples; a steady turn is followed.
+    EXPECT_LT(angle_error(*noisy_smoothed.pose_at(stamp), at(t)), 0.0001) << t;
+    EXPECT_LT(angle_error(*clean_smoothed.pose_at(stamp), at(t)), 1e-5) << t;
+  }
+  // The newest end (one-sided): still on the corner, not lagging it.
+  EXPECT_LT((clean.pose_at(3'000'000'000)->translation() - at(3.0).translation()).norm(), 0.01);
+  EXPECT_LT(angle_error(*clean_smoothed.pose_at(3'000'000'000), at(3.0)), 0.001);
 }
 
 TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
