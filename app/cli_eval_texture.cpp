@@ -1,5 +1,6 @@
 #include "app/cli_eval_texture.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iterator>
@@ -145,6 +146,37 @@ int run_eval_texture(const EvalTextureArgs& args) {
                             {"texture_psnr_db", c.texture_psnr_db()},
                             {"color_mesh_psnr_db", c.color_mesh_psnr_db()}};
   }
+  // Where the texture mesh gains: by the quality of the best view each texel had (closer,
+  // more central, more frontal is higher; texel_view_quality()).
+  const int quality_edges[] = {1, 25, 50, 75, 100, 256};
+  const std::size_t bands = std::size(quality_edges) - 1;
+  const GroundTruthCategory quality_band = [&tdb, texel_m, &quality_edges, bands](double x, double y) {
+    const double node_m = texel_m * kTextureSide;
+    const NodeKey k{static_cast<int>(std::floor(x / node_m)), static_cast<int>(std::floor(y / node_m))};
+    const NodeTexture* t = tdb.find(k);
+    if (t == nullptr) return 0;
+    const int tx = std::clamp(static_cast<int>((x - k.x * node_m) / texel_m), 0, kTextureSide - 1);
+    const int ty = std::clamp(static_cast<int>((y - k.y * node_m) / texel_m), 0, kTextureSide - 1);
+    const int q = texel_quality(t->texels[static_cast<std::size_t>(ty * kTextureSide + tx)]);
+    int band = 0;
+    while (band + 1 < static_cast<int>(bands) && q >= quality_edges[band + 1]) ++band;
+    return band;
+  };
+  std::vector<TextureScores> by_quality;
+  evaluate_textures(tdb, mdb, truth, args.stride, quality_band, &by_quality);
+  nlohmann::json quality_json = nlohmann::json::array();
+  for (std::size_t b = 0; b < by_quality.size(); ++b) {
+    const TextureScores& c = by_quality[b];
+    if (c.texels == 0) continue;
+    std::printf("    best view quality %3d–%3d %9zu texels: texture %.2f dB, color mesh %.2f dB (%+.2f dB)\n",
+                quality_edges[b], quality_edges[b + 1] - 1, c.texels, c.texture_psnr_db(), c.color_mesh_psnr_db(),
+                c.texture_psnr_db() - c.color_mesh_psnr_db());
+    quality_json.push_back({{"quality_min", quality_edges[b]},
+                            {"quality_max", quality_edges[b + 1] - 1},
+                            {"texels", c.texels},
+                            {"texture_psnr_db", c.texture_psnr_db()},
+                            {"color_mesh_psnr_db", c.color_mesh_psnr_db()}});
+  }
   std::printf("  MDB vertex height − true terrain height: mean %+.3f m, RMS %.3f m over %zu vertices\n", dz_mean,
               dz_rms, vertices);
   std::printf("  TDB %zu nodes, %.1f MB raw (%.1f %% of texels observed) for %.1f MB of camera images: %.1f %%\n",
@@ -170,6 +202,7 @@ int run_eval_texture(const EvalTextureArgs& args) {
                               {"texture_psnr_db", scores.texture_psnr_db()},
                               {"color_mesh_psnr_db", scores.color_mesh_psnr_db()},
                               {"by_material", materials_json},
+                              {"by_best_view_quality", quality_json},
                               {"vertex_height_error_mean_m", dz_mean},
                               {"vertex_height_error_rms_m", dz_rms},
                               {"tdb_nodes", tdb.size()},

@@ -28,10 +28,11 @@ std::shared_ptr<const TextureImages> texture_images(const BatchViews& views, std
 }
 
 // The heights texels are projected from: each vertex the mean of itself and its measured
-// neighbours in a 3 × 3 window. A vertex is the top voxel's first point and carries the LiDAR's
-// noise; seen at a grazing angle from a camera 1.7 m up, 2 cm of height error moves the texel's
+// neighbours within `radius` cells ((2r + 1)² window) that are within 0.1 m of it (not across
+// kerbs and steps). A vertex is the top voxel's first point and carries the LiDAR's noise;
+// seen at a grazing angle from a camera 1.7 m up, 2 cm of height error moves the texel's
 // projection by ~20 cm at 20 m (the road's edge line came out ragged).
-void smooth_heights(std::vector<float>& h) {
+void smooth_heights(std::vector<float>& h, int radius) {
   const std::vector<float> raw = h;
   for (int gy = 0; gy < kJobGridSide; ++gy) {
     for (int gx = 0; gx < kJobGridSide; ++gx) {
@@ -39,12 +40,12 @@ void smooth_heights(std::vector<float>& h) {
       if (!(raw[i] > kNoHeight)) continue;
       float sum = 0.0F;
       int n = 0;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -radius; dy <= radius; ++dy) {
+        for (int dx = -radius; dx <= radius; ++dx) {
           const int x = gx + dx, y = gy + dy;
           if (x < 0 || y < 0 || x >= kJobGridSide || y >= kJobGridSide) continue;
           const float z = raw[static_cast<std::size_t>(y * kJobGridSide + x)];
-          if (!(z > kNoHeight) || std::abs(z - raw[i]) > 0.1F) continue;  // not across kerbs and steps
+          if (!(z > kNoHeight) || std::abs(z - raw[i]) > 0.1F) continue;
           sum += z;
           ++n;
         }
@@ -180,6 +181,8 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
     }
   }
   batch_voxels_ = std::move(colored);
+  stats.pdb_bytes = pdb_.memory_bytes();
+  stats.mdb_bytes = mdb_.memory_bytes();
   return stats;
 }
 
@@ -303,7 +306,7 @@ void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKe
     job.heights.resize(kJobGridVertices);
     job.visibility.assign(kJobGridVertices, 0U);
     mdb_.height_grid(key, kGridBorder, job.heights, kNoHeight);
-    if (config_.smooth_texture_heights) smooth_heights(job.heights);
+    if (config_.texture_height_smoothing_cells > 0) smooth_heights(job.heights, config_.texture_height_smoothing_cells);
     const CellKey origin = first_cell(key);
     // Per vertex and view: in range, projected into the image (with a margin) and not hidden.
     pool_.parallel_for(kJobGridSide, 8, [&](std::size_t begin, std::size_t end) {

@@ -41,7 +41,9 @@ struct TerrainConfig {
   float voxel_skip_m = 0.2F;    // rays from a voxel ignore voxels this close (its own, adjacent ones)
   float camera_skip_m = 0.3F;   // the last metres before the camera (its housing, the robot) are ignored
   float image_margin = 0.05F;   // vertices this fraction of the image size outside it still count as seen
-  bool smooth_texture_heights = true;  // texture jobs project texels from locally smoothed heights
+  // Texture jobs project texels from heights smoothed over this many cells around each vertex
+  // (0: the vertex heights as they are). 2 (a 5 × 5 window) scored 0.1 dB above 1 on eval-texture.
+  int texture_height_smoothing_cells = 2;
   // Keep every ground voxel in its MDB node (GroundNode::voxels, for exports from memory). With
   // a terrain store the store keeps them and memory holds only the mesh.
   bool keep_ground_voxels = true;
@@ -73,6 +75,8 @@ struct TerrainBatchStats {
   double color_mesh_ms = 0.0;
   double occlusion_ms = 0.0;   // updating the Embree scene
   double visibility_ms = 0.0;  // vertex visibility rays, color mesh, texture jobs
+  std::size_t pdb_bytes = 0;   // the PDB and the MDB in memory after this batch
+  std::size_t mdb_bytes = 0;
 };
 
 class TerrainBuilder {
