@@ -85,11 +85,21 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
   return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});
 }
 
-void sample_memory(BuildSummary& summary) {
+void sample_memory(BuildSummary& summary, const BatchReport* report) {
   if (const auto rss = resident_set_bytes()) {
     summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
     summary.heap_mb.push_back(static_cast<double>(heap_in_use_bytes()) / 1e6);
     summary.embree_mb.push_back(static_cast<double>(embree_bytes_in_use()) / 1e6);
+    BuildSummary::Residency r;
+    if (report != nullptr) {
+      r.pdb_mb = static_cast<double>(report->terrain.pdb_bytes) / 1e6;
+      r.mdb_mb = static_cast<double>(report->terrain.mdb_bytes) / 1e6;
+      r.nodes = report->store.paging.resident_nodes;
+      r.textures = report->store.paging.resident_textures;
+    } else if (!summary.residency.empty()) {
+      r = summary.residency.back();
+    }
+    summary.residency.push_back(r);
   }
 }
 
@@ -151,11 +161,11 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
     }
     if (also) also(report);
     if (summary.log_duration_s >= next_rss_s) {
-      sample_memory(summary);
+      sample_memory(summary, &report);
       next_rss_s += args.rss_period_s;
     }
   });
-  sample_memory(summary);
+  sample_memory(summary, nullptr);
   summary.store_queue_high_water = totals.store_queue_high_water;
   summary.wall_s = totals.wall_s;
   summary.batches_dropped = totals.batches_dropped;

@@ -104,6 +104,12 @@ std::string BuildSummary::to_json() const {
       nlohmann::json sample = {{"t_s", rss_mb[i].first}, {"rss_mb", rss_mb[i].second}};
       if (i < heap_mb.size()) sample["heap_in_use_mb"] = heap_mb[i];
       if (i < embree_mb.size()) sample["embree_mb"] = embree_mb[i];
+      if (i < residency.size()) {
+        sample["pdb_mb"] = residency[i].pdb_mb;
+        sample["mdb_mb"] = residency[i].mdb_mb;
+        sample["resident_nodes"] = residency[i].nodes;
+        sample["resident_textures"] = residency[i].textures;
+      }
       series.push_back(sample);
     }
     j["rss_over_time"] = series;

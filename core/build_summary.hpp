@@ -61,6 +61,11 @@ struct BuildSummary {
   std::vector<std::pair<double, double>> rss_mb;
   std::vector<double> heap_mb;
   std::vector<double> embree_mb;
+  struct Residency {
+    double pdb_mb = 0, mdb_mb = 0;  // the terrain stage's memory_bytes()
+    std::size_t nodes = 0, textures = 0;  // resident (with a terrain store)
+  };
+  std::vector<Residency> residency;  // with each rss_mb sample
   double log_duration_s = 0.0;
   double wall_s = 0.0;
   StageTimes times;
