@@ -96,6 +96,7 @@ void sample_memory(BuildSummary& summary, const BatchReport* report) {
       r.mdb_mb = static_cast<double>(report->terrain.mdb_bytes) / 1e6;
       r.nodes = report->store.paging.resident_nodes;
       r.textures = report->store.paging.resident_textures;
+      r.texture_queue_mb = static_cast<double>(report->store.paging.texture_bytes_queued) / 1e6;
     } else if (!summary.residency.empty()) {
       r = summary.residency.back();
     }

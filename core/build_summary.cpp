@@ -96,6 +96,7 @@ std::string BuildSummary::to_json() const {
                   {"nodes_evicted", paging.nodes_evicted},
                   {"textures_loaded", paging.textures_loaded},
                   {"textures_evicted", paging.textures_evicted},
+                  {"texture_writes_deferred", paging.textures_deferred},
                   {"flag_bits_restored", paging.bits_restored}};
   }
   if (!rss_mb.empty()) {
@@ -109,6 +110,7 @@ std::string BuildSummary::to_json() const {
         sample["mdb_mb"] = residency[i].mdb_mb;
         sample["resident_nodes"] = residency[i].nodes;
         sample["resident_textures"] = residency[i].textures;
+        sample["texture_queue_mb"] = residency[i].texture_queue_mb;
       }
       series.push_back(sample);
     }
@@ -177,9 +179,11 @@ std::string BuildSummary::to_text() const {
   if (!map_path.empty()) {
     std::snprintf(buf, sizeof buf,
                   "  store %s: %zu batches durable; write %.2f ms median, queue high water %zu; resident at most %zu "
-                  "nodes, %zu textures; %zu nodes and %zu textures read back, %zu flag-map bits restored\n",
+                  "nodes, %zu textures; %zu nodes and %zu textures read back, %zu flag-map bits restored; %zu texture "
+                  "writes put off (writer behind)\n",
                   map_path.c_str(), durable_batches, median(store_write_ms), store_queue_high_water, max_resident_nodes,
-                  max_resident_textures, paging.nodes_loaded, paging.textures_loaded, paging.bits_restored);
+                  max_resident_textures, paging.nodes_loaded, paging.textures_loaded, paging.bits_restored,
+                  paging.textures_deferred);
     text += buf;
   }
   if (!rss_mb.empty()) {

@@ -42,6 +42,14 @@ void wait_committed(const std::atomic<std::int64_t>& committed, std::int64_t ind
   while (committed.load() < index && !stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
+// Gives back a vector's unused capacity once most of it is unused: a node's whole PDB chunk
+// passes through its `pending` list when the robot moves away, and the writer takes it a few
+// batches later. Kept, that capacity was 40 MB of a 5-minute drive's heap (heaptrack).
+template <typename T>
+void release_slack(std::vector<T>& v) {
+  if (v.capacity() > 64 && v.size() < v.capacity() / 4) std::vector<T>(v.begin(), v.end()).swap(v);
+}
+
 }  // namespace
 
 std::optional<std::uint32_t> pack_key(const VoxelKey& k) {
@@ -138,6 +146,7 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
         terrain_.drop_nonground(key);
       }
       std::erase_if(resident.pending, [&](const auto& p) { return p.first <= committed; });
+      release_slack(resident.pending);
     }
     if (robot_xy && !evict) {
       const double d = distance_to(key, node_m_, *robot_xy);
@@ -148,6 +157,7 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
         }
         terrain_.load_nonground(voxels);
         resident.pending.clear();
+        release_slack(resident.pending);
         resident.near = true;
       } else if (resident.near && d > config_.near_m + config_.evict_margin_m) {
         // Conservatively pending until this batch is committed: they may be newer than that.
@@ -191,8 +201,13 @@ PagingStats TerrainPager::stats() const {
 
 TexturePager::TexturePager(TextureDatabase& tdb, std::unique_ptr<MapStore> reader,
                            const std::atomic<std::int64_t>& committed, const std::atomic<bool>& stop,
-                           PagingConfig config)
-    : tdb_(tdb), reader_(std::move(reader)), committed_(committed), stop_(stop), config_(config) {}
+                           std::atomic<std::size_t>& queued_bytes, PagingConfig config)
+    : tdb_(tdb),
+      reader_(std::move(reader)),
+      committed_(committed),
+      stop_(stop),
+      queued_bytes_(queued_bytes),
+      config_(config) {}
 
 NodeTexture& TexturePager::texture(NodeKey key) {
   if (NodeTexture* t = tdb_.find(key)) return *t;
@@ -211,6 +226,7 @@ NodeTexture& TexturePager::texture(NodeKey key) {
 
 void TexturePager::write(const NodeTexture& t, StoreBatch& out) {
   out.textures.push_back({t.key, t.updated_ns, t.revision, std::make_shared<const std::vector<std::uint32_t>>(t.texels)});
+  queued_bytes_ += t.texels.size() * sizeof(std::uint32_t);
   written_[t.key] = {t.revision, out.stamp_ns};
 }
 
@@ -222,7 +238,12 @@ void TexturePager::after_batch(const Eigen::Vector2d& robot_xy, std::int64_t ind
     if (evict) leaving.push_back(key);
     const Written& w = written_[key];
     const bool due = w.ns == std::numeric_limits<std::int64_t>::min() || stamp_ns - w.ns >= config_.write_period_ns;
-    if (t.revision > w.revision && (due || evict)) write(t, out);
+    if (t.revision <= w.revision || !(due || evict)) continue;
+    if (!evict && queued_bytes_.load() >= config_.max_texture_bytes_queued) {
+      ++deferred_;  // still due at the next batch
+      continue;
+    }
+    write(t, out);
   }
   for (const NodeKey& key : leaving) {
     tdb_.remove(key);

@@ -49,6 +49,9 @@ struct PagingConfig {
   double evict_margin_m = 12.8;
   double near_m = 45.0;  // PDB voxels and textures: the texturing range (30 m) + a margin
   std::int64_t write_period_ns = 1'000'000'000;  // a changed node's colors / texture at most this often
+  // A texture due for writing waits while the writer still has this many texture bytes to
+  // write (an evicted texture never waits): a slow commit must not pile up 1 MiB copies.
+  std::size_t max_texture_bytes_queued = std::size_t{16} << 20;
 };
 
 struct PagingStats {
@@ -59,6 +62,8 @@ struct PagingStats {
   std::size_t textures_loaded = 0;
   std::size_t textures_evicted = 0;
   std::size_t bits_restored = 0;  // flag-map bits set again from stored voxels
+  std::size_t texture_bytes_queued = 0;  // texture copies waiting for the writer, after this batch
+  std::size_t textures_deferred = 0;     // total: due texture writes put off, the writer behind
 };
 
 class TerrainPager {
@@ -109,8 +114,10 @@ class TerrainPager {
 
 class TexturePager {
  public:
+  // `queued_bytes`: the texels of the textures handed to the writer that it has not yet written
+  // (the writer subtracts what it wrote).
   TexturePager(TextureDatabase& tdb, std::unique_ptr<MapStore> reader, const std::atomic<std::int64_t>& committed,
-               const std::atomic<bool>& failed, PagingConfig config = {});
+               const std::atomic<bool>& failed, std::atomic<std::size_t>& queued_bytes, PagingConfig config = {});
 
   // The texture of a node the painter is about to paint: resident, from the store, or a new one.
   NodeTexture& texture(NodeKey key);
@@ -119,6 +126,7 @@ class TexturePager {
   void finish(StoreBatch& out);
   std::size_t loaded() const { return loaded_; }
   std::size_t evicted() const { return evicted_; }
+  std::size_t deferred() const { return deferred_; }
 
  private:
   struct Written {
@@ -131,10 +139,11 @@ class TexturePager {
   std::unique_ptr<MapStore> reader_;
   const std::atomic<std::int64_t>& committed_;
   const std::atomic<bool>& stop_;
+  std::atomic<std::size_t>& queued_bytes_;
   PagingConfig config_;
   std::unordered_map<NodeKey, Written, NodeKeyHash> written_;
   std::unordered_map<NodeKey, std::int64_t, NodeKeyHash> evicted_batch_;
-  std::size_t loaded_ = 0, evicted_ = 0;
+  std::size_t loaded_ = 0, evicted_ = 0, deferred_ = 0;
 };
 
 }  // namespace terrascope

@@ -163,6 +163,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   BoundedQueue<TextureWork> texture_work(config_.texture_queue_capacity);  // lossless: jobs are small
   BoundedQueue<StoreWork> store_work(storing ? config_.store->queue_capacity : 1);
   std::string painter_name;
+  std::atomic<std::size_t> texture_bytes_queued{0};  // texture copies handed to the writer, not yet written
   FirstError error;
   // A stage failed: keep its error, stop the source and unblock every queue.
   auto fail = [&] {
@@ -289,7 +290,8 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         painter_name = painter->name();
         std::optional<TexturePager> pager;
         if (storing) {
-          pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, failed_, paging);
+          pager.emplace(tdb_, std::make_unique<MapStore>(config_.store->path, MapOpen::kRead), committed_, failed_,
+                        texture_bytes_queued, paging);
         }
         while (auto work = texture_work.pop()) {
           if (!work->report) {  // the final flush
@@ -322,6 +324,8 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
             work->report->store.paging.resident_textures = tdb_.size();
             work->report->store.paging.textures_loaded = pager->loaded();
             work->report->store.paging.textures_evicted = pager->evicted();
+            work->report->store.paging.textures_deferred = pager->deferred();
+            work->report->store.paging.texture_bytes_queued = texture_bytes_queued.load();
           }
           if (!to_store_or_reports(std::move(work->report), std::move(work->store))) break;
         }
@@ -344,6 +348,10 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           const std::size_t depth = store_work.size();
           const auto t0 = Clock::now();
           writer_->write(work->batch);
+          const std::size_t textures = work->batch.textures.size();
+          std::size_t texture_bytes = 0;
+          for (const StoreBatch::Texture& t : work->batch.textures) texture_bytes += t.texels->size() * sizeof(std::uint32_t);
+          texture_bytes_queued -= texture_bytes;
           if (work->batch.is_batch) committed_.store(work->batch.index);
           if (!work->report) continue;
           StoreBatchStats& stats = work->report->store;
@@ -352,7 +360,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           stats.queue_depth = depth;
           stats.voxels = work->batch.voxels.size();
           stats.node_colors = work->batch.node_colors.size();
-          stats.textures = work->batch.textures.size();
+          stats.textures = textures;
           if (!reports.push(std::move(*work->report))) break;
         }
       } catch (...) {

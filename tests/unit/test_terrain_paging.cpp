@@ -133,6 +133,38 @@ TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
       << "the map must outgrow memory for this test to mean anything";
 }
 
+// A writer that falls behind must not pile up texture copies: with a budget of one byte, a
+// due texture is handed to the writer only while it has no texture bytes left to write, so at
+// most one texture's copy (512 × 512 XRGB texels, 1 MiB) is ever queued. What was put off is
+// written later: at the end every resident texture is in the store as painted last.
+TEST(TerrainPaging, TextureWritesPutOffWhileTheWriterIsBehindAreWrittenLater) {
+  sim::SimConfig sim = *sim::standard_drive("default", 3, 4.0);
+  sim::SimSource source(sim);
+  const fs::path path = fresh_map("deferred.terrain");
+  PipelineConfig config;
+  config.store = StoreConfig{.path = path};
+  config.store->paging.max_texture_bytes_queued = 1;
+  config.make_painter = [] { return std::make_unique<CpuTexturePainter>(); };
+  TerrainPipeline pipeline(source, config);
+  std::size_t max_queued = 0, deferred = 0;
+  pipeline.run([&](const BatchReport& r) {
+    max_queued = std::max(max_queued, r.store.paging.texture_bytes_queued);
+    deferred = r.store.paging.textures_deferred;
+  });
+  EXPECT_LE(max_queued, std::size_t{512} * 512 * 4);
+  EXPECT_GT(deferred, 0U) << "the budget never held a write back: the test means nothing";
+
+  const MapStore store(path, MapOpen::kView);
+  for (const std::string& p : store.verify().problems) ADD_FAILURE() << p;
+  ASSERT_GT(pipeline.tdb().size(), 0U);
+  for (const auto& [key, texture] : pipeline.tdb().textures()) {
+    const std::optional<StoredTexture> stored = store.texture(key);
+    ASSERT_TRUE(stored.has_value()) << "node " << key.x << ", " << key.y;
+    EXPECT_EQ(stored->revision, texture.revision);
+    EXPECT_TRUE(stored->texels == texture.texels) << "node " << key.x << ", " << key.y;
+  }
+}
+
 }  // namespace
 }  // namespace terrascope
 
