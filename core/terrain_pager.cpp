@@ -234,7 +234,7 @@ void TexturePager::after_batch(const Eigen::Vector2d& robot_xy, std::int64_t ind
                                StoreBatch& out) {
   std::vector<NodeKey> leaving;
   for (const auto& [key, t] : tdb_.textures()) {
-    const bool evict = distance_to(key, config_.node_size_m, robot_xy) > config_.near_m + config_.evict_margin_m;
+    const bool evict = distance_to(key, config_.node_size_m, robot_xy) > config_.texture_near_m + config_.evict_margin_m;
     if (evict) leaving.push_back(key);
     const Written& w = written_[key];
     const bool due = w.ns == std::numeric_limits<std::int64_t>::min() || stamp_ns - w.ns >= config_.write_period_ns;

@@ -13,7 +13,7 @@
 // The voxels themselves are in the store: memory keeps the nonground voxels (the PDB chunks
 // the occlusion test needs) only within `near_m` of the robot, and no ground voxel beyond its
 // batch (TerrainConfig::keep_ground_voxels). Textures page on the texture thread
-// (TexturePager): resident are those within `near_m` of the robot.
+// (TexturePager): resident are those within `texture_near_m` of the robot, the texturing range.
 //
 // Writes are asynchronous: reading back a node evicted by a batch the writer has not yet
 // committed waits for that commit (a few milliseconds; rare, thanks to the hysteresis).
@@ -47,7 +47,10 @@ namespace terrascope {
 struct PagingConfig {
   double node_size_m = 12.8;  // 128 cells of the MDB's cell size
   double evict_margin_m = 12.8;
-  double near_m = 45.0;  // PDB voxels and textures: the texturing range (30 m) + a margin
+  double near_m = 45.0;  // PDB voxels: the occlusion test's reach, the texturing range (30 m) + a margin
+  // Textures: the texturing range (TextureJob::range_m, 30 m from a camera) + the cameras' offset
+  // from the LiDAR. A texture beyond it + `evict_margin_m` leaves memory (1 MiB each).
+  double texture_near_m = 32.0;
   std::int64_t write_period_ns = 1'000'000'000;  // a changed node's colors / texture at most this often
   // A texture due for writing waits while the writer still has this many texture bytes to
   // write (an evicted texture never waits): a slow commit must not pile up 1 MiB copies.

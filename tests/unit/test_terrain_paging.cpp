@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/allocator_tuning.hpp"
 #include "core/map_store.hpp"
 #include "core/process_memory.hpp"
 #include "core/sim/drives.hpp"
@@ -87,12 +88,15 @@ double slope_mb_per_min(const std::vector<std::pair<double, double>>& samples) {
 // A 3-minute drive with textures at 8 m/s, twice round the route (the second time over mapped
 // ground, paged back in). What stays in memory is bounded by the paging rules, not by the map:
 // at most the nodes that meet the flag-map window grown by the 12.8 m hysteresis (⌈(153.6 +
-// 2 · 12.8) / 12.8⌉ + 1 = 15 per side), and the textures of the nodes within 45 + 12.8 m of
-// the robot (a disc of 57.8 m plus a node's diagonal: ⌈π · 75.9² / 12.8²⌉ = 111 at most).
-// The slopes of the heap in use and of the resident set after the first loop are printed, not
-// asserted: the 30-minute soak (scripts/soak.sh) measures the flat-memory goal, which is not
-// met yet (README: the resident set keeps growing by a few MB a minute over ten loops).
+// 2 · 12.8) / 12.8⌉ + 1 = 15 per side), and the textures of the nodes within 32 + 12.8 m of
+// the robot (a disc of 44.8 m plus a node's diagonal: ⌈π · 62.9² / 12.8²⌉ = 76 at most).
+// The slopes of the heap in use and of the resident set after the first loop must stay far
+// below what keeping the map would cost: this drive registers ~2.7 M voxels a minute (48 B
+// each in memory: ~130 MB/min) and writes ~100 MB of map file a minute (both printed). The bound, 30 MB/min, is
+// loose because 80 s of samples rise and fall with the nodes around the robot (±30 MB); the
+// 30-minute soak (scripts/soak.sh) measures the flat-memory goal itself.
 TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
+  configure_allocator_for_streaming();  // as the applications' main() does
   sim::SimConfig sim = *sim::standard_drive("default", 1, 180.0);
   sim.vehicle.route_speed_mps = 8.0;
   sim::SimSource source(sim);
@@ -105,8 +109,10 @@ TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
   std::int64_t first_ns = -1;
   double next_s = 100.0;
   std::size_t max_nodes = 0, max_textures = 0, loaded = 0, textures_loaded = 0;
+  std::uint64_t voxels = 0;
   pipeline.run([&](const BatchReport& r) {
     if (first_ns < 0) first_ns = r.stamp_ns;
+    voxels += r.counters.new_voxels;
     max_nodes = std::max(max_nodes, r.store.paging.resident_nodes);
     max_textures = std::max(max_textures, r.store.paging.resident_textures);
     loaded = r.store.paging.nodes_loaded;
@@ -122,11 +128,16 @@ TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
     }
   });
   ASSERT_GE(heap.size(), 30U);
+  const double minutes = heap.back().first / 60.0;
+  std::printf("%.2f M voxels a minute, %.0f MB of map file a minute\n", static_cast<double>(voxels) / 1e6 / minutes,
+              static_cast<double>(fs::file_size(path)) / 1e6 / minutes);
   std::printf("after the first loop: heap in use %+.2f MB/min, RSS %+.2f MB/min; at most %zu nodes, %zu textures "
               "resident; %zu nodes and %zu textures read back\n",
               slope_mb_per_min(heap), slope_mb_per_min(rss), max_nodes, max_textures, loaded, textures_loaded);
+  EXPECT_LT(slope_mb_per_min(heap), 30.0);
+  EXPECT_LT(slope_mb_per_min(rss), 30.0);
   EXPECT_LE(max_nodes, 15U * 15U);
-  EXPECT_LE(max_textures, 111U);
+  EXPECT_LE(max_textures, 76U);
   EXPECT_GT(loaded, 0U);           // the second loop paged nodes back in…
   EXPECT_GT(textures_loaded, 0U);  // …and their textures, to refine them
   EXPECT_EQ(static_cast<std::uint64_t>(MapStore(path, MapOpen::kView).info().nodes) > max_nodes, true)
