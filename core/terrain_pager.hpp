@@ -47,7 +47,10 @@ namespace terrascope {
 struct PagingConfig {
   double node_size_m = 12.8;  // 128 cells of the MDB's cell size
   double evict_margin_m = 12.8;
-  double near_m = 45.0;  // PDB voxels: the occlusion test's reach, the texturing range (30 m) + a margin
+  // PDB voxels: the occlusion test's reach. It tests nodes in a camera's range (30 m), so the
+  // texturing range + the cameras' offset is all it needs: on a 5-minute drive 32 m gave the same
+  // occlusion counts, voxels and texels as 45 m with ~15 MB less heap.
+  double near_m = 32.0;
   // Textures: the texturing range (TextureJob::range_m, 30 m from a camera) + the cameras' offset
   // from the LiDAR. A texture beyond it + `evict_margin_m` leaves memory (1 MiB each).
   double texture_near_m = 32.0;
