@@ -97,6 +97,8 @@ void sample_memory(BuildSummary& summary, const BatchReport* report) {
       r.nodes = report->store.paging.resident_nodes;
       r.textures = report->store.paging.resident_textures;
       r.texture_queue_mb = static_cast<double>(report->store.paging.texture_bytes_queued) / 1e6;
+      r.keys_mb = static_cast<double>(report->store.paging.key_bytes) / 1e6;
+      r.pending_mb = static_cast<double>(report->store.paging.pending_bytes) / 1e6;
     } else if (!summary.residency.empty()) {
       r = summary.residency.back();
     }

@@ -111,6 +111,8 @@ std::string BuildSummary::to_json() const {
         sample["resident_nodes"] = residency[i].nodes;
         sample["resident_textures"] = residency[i].textures;
         sample["texture_queue_mb"] = residency[i].texture_queue_mb;
+        sample["keys_mb"] = residency[i].keys_mb;
+        sample["pending_mb"] = residency[i].pending_mb;
       }
       series.push_back(sample);
     }

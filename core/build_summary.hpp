@@ -65,6 +65,7 @@ struct BuildSummary {
     double pdb_mb = 0, mdb_mb = 0;  // the terrain stage's memory_bytes()
     std::size_t nodes = 0, textures = 0;  // resident (with a terrain store)
     double texture_queue_mb = 0;          // texture copies waiting for the store's writer
+    double keys_mb = 0, pending_mb = 0;   // the pager's voxel keys and pending voxels (PagingStats)
   };
   std::vector<Residency> residency;  // with each rss_mb sample
   double log_duration_s = 0.0;

@@ -66,7 +66,6 @@ int quad_triangles(float a, float b, float c, float d, float max_rise, std::arra
 GroundNode::GroundNode(NodeKey k)
     : key(k),
       height_m(std::make_unique_for_overwrite<float[]>(kCells)),
-      first_seen_ns(std::make_unique_for_overwrite<std::int64_t[]>(kCells)),
       rgb(std::make_unique_for_overwrite<std::array<std::uint8_t, 3>[]>(kCells)),
       color_quality(kCells, 0),
       measured_bits(kCells / 64, 0),
@@ -100,7 +99,6 @@ GroundNode& GroundMesh::add(const ColoredVoxel& v) {
   if (!node.measured(cell)) {
     ++node.measured_cells;
     node.measured_bits[i >> 6] |= std::uint64_t{1} << (i & 63);
-    node.first_seen_ns[i] = v.stamp_ns;
     node.height_m[i] = v.z_m;
     sums.n += 1, sums.sx += dx, sums.sy += dy, sums.sz += z;
     sums.sxx += dx * dx, sums.sxy += dx * dy, sums.syy += dy * dy, sums.sxz += dx * z, sums.syz += dy * z;
@@ -288,7 +286,7 @@ NodeMesh GroundMesh::build_mesh(NodeKey k) const {
 }
 
 std::size_t GroundMesh::memory_bytes() const {
-  constexpr std::size_t kPerCell = sizeof(float) + sizeof(std::int64_t) + 3 + 1;
+  constexpr std::size_t kPerCell = sizeof(float) + 3 + 1;
   std::size_t bytes = 0;
   for (const auto& [key, node] : nodes_) {
     bytes += sizeof(GroundNode) + kCells * kPerCell + kCells / 8 + node.voxels.capacity() * sizeof(ColoredVoxel);

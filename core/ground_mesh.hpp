@@ -46,11 +46,11 @@ struct GroundMeshConfig {
 struct GroundNode {
   NodeKey key;
   // Per cell, row-major (y outer), index cell_index_in_node(). Only cells marked measured
-  // hold a height and a first-seen time, and only cells with color_quality > 0 a color: the
-  // arrays are not initialised, so a new node touches (and page-faults in) only the memory of
-  // the cells it gets: a node is ~258 KiB, and much of it stays untouched at the map's edge.
+  // hold a height, and only cells with color_quality > 0 a color: the arrays are not
+  // initialised, so a new node touches (and page-faults in) only the memory of the cells it
+  // gets: a node is ~130 KiB, and much of it stays untouched at the map's edge. When a vertex
+  // was first seen is its first ground voxel's time (in `voxels`, and in the terrain store).
   std::unique_ptr<float[]> height_m;                   // the top ground voxel's height
-  std::unique_ptr<std::int64_t[]> first_seen_ns;       // when the cell got its first ground voxel
   std::unique_ptr<std::array<std::uint8_t, 3>[]> rgb;  // color-mesh vertex color (RGB)
   std::vector<std::uint8_t> color_quality;             // 0: no color yet (zeroed: 16 KiB)
   std::vector<std::uint64_t> measured_bits;            // one bit per cell (zeroed: 2 KiB)

@@ -8,8 +8,6 @@
 namespace terrascope {
 namespace {
 
-constexpr std::int32_t kZBias = 1 << 17;
-
 struct Rect {
   double x0, y0, x1, y1;  // half-open [x0, x1) × [y0, y1)
   bool overlaps(const Rect& o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
@@ -52,19 +50,6 @@ void release_slack(std::vector<T>& v) {
 
 }  // namespace
 
-std::optional<std::uint32_t> pack_key(const VoxelKey& k) {
-  const std::int64_t z = std::int64_t{k.z} + kZBias;
-  if (z < 0 || z >= (std::int64_t{1} << 18)) return std::nullopt;
-  return (static_cast<std::uint32_t>(z) << 14) | (static_cast<std::uint32_t>(k.y & (kNodeCells - 1)) << 7) |
-         static_cast<std::uint32_t>(k.x & (kNodeCells - 1));
-}
-
-VoxelKey unpack_key(std::uint32_t packed, NodeKey node) {
-  const CellKey first = first_cell(node);
-  return {first.x + static_cast<std::int32_t>(packed & 127U), first.y + static_cast<std::int32_t>((packed >> 7) & 127U),
-          static_cast<std::int32_t>(packed >> 14) - kZBias};
-}
-
 TerrainPager::TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> reader,
                            const std::atomic<std::int64_t>& committed, const std::atomic<bool>& stop,
                            PagingConfig config)
@@ -78,19 +63,32 @@ TerrainPager::TerrainPager(TerrainBuilder& terrain, std::unique_ptr<MapStore> re
   for (const NodeKey& k : reader_->ground_node_keys()) known_[k].ground = true;
 }
 
-void TerrainPager::load(NodeKey key) {
+std::vector<ColoredVoxel> TerrainPager::load(NodeKey key) {
   Known& known = known_[key];
   wait_committed(committed_, known.evicted_batch, stop_);
-  const std::vector<ColoredVoxel> voxels = reader_->voxels(key);
+  std::vector<ColoredVoxel> voxels = reader_->voxels(key);
   const std::optional<Blob> colors = reader_->node_colors(key);
   terrain_.restore(voxels, colors ? &*colors : nullptr, node_name(*reader_, key), false);
-  Resident& r = resident_[key];
-  r.keys.reserve(voxels.size());
-  for (const ColoredVoxel& v : voxels) {
-    if (const auto p = pack_key(v.key)) r.keys.push_back(*p);
-  }
+  resident_[key];
   ++stats_.nodes_loaded;
   if (const GroundNode* node = terrain_.mdb().find(key)) known.written_revision = node->revision;
+  return voxels;
+}
+
+void TerrainPager::restore_bits(FlagMap& map, NodeKey key, const Resident& resident,
+                                const std::vector<ColoredVoxel>* stored) {
+  // What the store has up to the batch the writer last committed, and memory the newer ones.
+  // (A node just read back has no newer ones: it was not resident.)
+  const std::int64_t committed = committed_.load();
+  std::vector<ColoredVoxel> read;
+  if (stored == nullptr) {
+    read = reader_->voxels(key, INT64_MAX, committed);
+    stored = &read;
+  }
+  for (const ColoredVoxel& v : *stored) stats_.bits_restored += map.test_and_set(v.key) ? 1U : 0U;
+  for (const auto& [batch, k] : resident.recent_keys) {
+    if (batch > committed) stats_.bits_restored += map.test_and_set(k) ? 1U : 0U;
+  }
 }
 
 bool TerrainPager::near(NodeKey key, const Eigen::Vector2d& robot_xy) const {
@@ -99,16 +97,22 @@ bool TerrainPager::near(NodeKey key, const Eigen::Vector2d& robot_xy) const {
 
 void TerrainPager::on_window_moved(FlagMap& map, const std::optional<VoxelKey>& previous_center) {
   const Rect window = window_rect(map.center(), map.config());
+  // Nodes read back get their bits from what was read (one node's voxels in memory at a time).
+  std::unordered_set<NodeKey, NodeKeyHash> loaded;
   for (const auto& [key, known] : known_) {
-    if (!resident_.contains(key) && node_rect(key, node_m_).overlaps(window)) load(key);
+    if (resident_.contains(key) || !node_rect(key, node_m_).overlaps(window)) continue;
+    const std::vector<ColoredVoxel> voxels = load(key);
+    restore_bits(map, key, resident_.at(key), &voxels);
+    loaded.insert(key);
   }
-  // The nodes whose voxels may have left the window before: all of them after a vertical move.
+  // The resident nodes whose voxels may have left the window before: all of them after a
+  // vertical move.
   const bool all = !previous_center || previous_center->z != map.center().z;
   const Rect before = previous_center ? window_rect(*previous_center, map.config()) : Rect{0, 0, 0, 0};
   for (const auto& [key, resident] : resident_) {
     const Rect r = node_rect(key, node_m_);
-    if (!r.overlaps(window) || (!all && before.contains(r))) continue;
-    for (const std::uint32_t p : resident.keys) stats_.bits_restored += map.test_and_set(unpack_key(p, key)) ? 1U : 0U;
+    if (loaded.contains(key) || !r.overlaps(window) || (!all && before.contains(r))) continue;
+    restore_bits(map, key, resident, nullptr);
   }
 }
 
@@ -125,7 +129,7 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
     const NodeKey key = node_of(v.key);
     Known& known = known_[key];
     Resident& resident = resident_[key];  // a new node starts away from the robot: its chunk is paged below
-    if (const auto p = pack_key(v.key)) resident.keys.push_back(*p);
+    resident.recent_keys.emplace_back(index, v.key);
     if (v.cls == VoxelClass::kGround && !known.ground) {
       known.ground = true;
       out.new_nodes.push_back(key);
@@ -137,6 +141,8 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
   for (auto& [key, resident] : resident_) {
     const bool evict = !node_rect(key, node_m_).overlaps(keep);
     if (evict) leaving.push_back(key);
+    std::erase_if(resident.recent_keys, [&](const auto& k) { return k.first <= committed; });
+    release_slack(resident.recent_keys);
     // The PDB chunk follows the robot: in memory near it; away from it, this batch's voxels wait
     // in `pending` until the writer has them, and coming near, the chunk is the store's voxels
     // up to the last committed batch plus the pending ones after it.
@@ -196,6 +202,10 @@ void TerrainPager::finish(StoreBatch& out) {
 PagingStats TerrainPager::stats() const {
   PagingStats s = stats_;
   s.resident_nodes = resident_.size();
+  for (const auto& [key, r] : resident_) {
+    s.key_bytes += r.recent_keys.capacity() * sizeof(r.recent_keys[0]);
+    s.pending_bytes += r.pending.capacity() * sizeof(r.pending[0]);
+  }
   return s;
 }
 

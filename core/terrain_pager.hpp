@@ -2,13 +2,15 @@
 // Paging between memory and the terrain store (ARCHITECTURE.md §6).
 //
 // Resident are the nodes that meet the flag-map window: each one's MDB node (the mesh, needed
-// by the ground segmentation and the texture jobs wherever new voxels may land) and the keys of
-// all its voxels, packed into 4 bytes each. A node is evicted once it lies more than
-// `evict_margin_m` outside the window (hysteresis: the window moves in 12.8 m steps, so a node
-// at the edge is not evicted and reloaded at every step) and read back as soon as the window
-// meets it again. When the window moves, the bits of the stored voxels that come into it are
-// set again from those keys, so driving over mapped ground adds no duplicate voxels; a
-// revisited node keeps its mesh, colors and texture, which new observations refine.
+// by the ground segmentation and the texture jobs wherever new voxels may land). A node is
+// evicted once it lies more than `evict_margin_m` outside the window (hysteresis: the window
+// moves in 12.8 m steps, so a node at the edge is not evicted and reloaded at every step) and
+// read back as soon as the window meets it again. When the window moves, the bits of the voxels
+// that come into it are set again from their keys — read back from the store, plus those of the
+// batches the writer has not committed yet, which memory keeps — so driving over mapped ground
+// adds no duplicate voxels; a revisited node keeps its mesh, colors and texture, which new
+// observations refine. (Memory kept every resident node's keys once, 4 bytes a voxel: 24 MB
+// after 4 minutes of the simulator's loop and growing with each lap, as the map gets denser.)
 //
 // The voxels themselves are in the store: memory keeps the nonground voxels (the PDB chunks
 // the occlusion test needs) only within `near_m` of the robot, and no ground voxel beyond its
@@ -32,15 +34,6 @@
 #include "core/map_store.hpp"
 #include "core/node_texture.hpp"
 #include "core/terrain_builder.hpp"
-
-namespace terrascope {
-
-// A voxel key in 4 bytes, within its node: x and y in the node (7 bits each), z (18 bits,
-// ±13 km of 0.1 m voxels). Keys outside that height do not pack (nothing on Earth's surface).
-std::optional<std::uint32_t> pack_key(const VoxelKey& k);
-VoxelKey unpack_key(std::uint32_t packed, NodeKey node);
-
-}  // namespace terrascope
 
 namespace terrascope {
 
@@ -70,6 +63,8 @@ struct PagingStats {
   std::size_t bits_restored = 0;  // flag-map bits set again from stored voxels
   std::size_t texture_bytes_queued = 0;  // texture copies waiting for the writer, after this batch
   std::size_t textures_deferred = 0;     // total: due texture writes put off, the writer behind
+  std::size_t key_bytes = 0;      // the keys of the batches the writer has not committed (capacity)
+  std::size_t pending_bytes = 0;  // nonground voxels away from the robot the writer has not committed
 };
 
 class TerrainPager {
@@ -92,7 +87,9 @@ class TerrainPager {
 
  private:
   struct Resident {
-    std::vector<std::uint32_t> keys;  // pack_key() of every voxel of the node
+    // The keys of the node's voxels from the batches the writer has not committed yet, with
+    // their batch: the store has the rest.
+    std::vector<std::pair<std::int64_t, VoxelKey>> recent_keys;
     bool near = false;                // its PDB chunk is in memory
     // While not near: its nonground voxels of the batches the writer has not committed yet.
     std::vector<std::pair<std::int64_t, ColoredVoxel>> pending;
@@ -103,7 +100,11 @@ class TerrainPager {
     std::int64_t written_ns = std::numeric_limits<std::int64_t>::min();
     std::int64_t evicted_batch = -1;     // the batch that last evicted it
   };
-  void load(NodeKey key);
+  // Reads the node back; returns its voxels.
+  std::vector<ColoredVoxel> load(NodeKey key);
+  // Sets the flag-map bits of every voxel of a resident node (`stored`: its voxels in the store,
+  // when just read).
+  void restore_bits(FlagMap& map, NodeKey key, const Resident& resident, const std::vector<ColoredVoxel>* stored);
   void write_colors(const GroundNode& node, Known& known, std::int64_t stamp_ns, StoreBatch& out);
   bool near(NodeKey key, const Eigen::Vector2d& robot_xy) const;
 

@@ -395,6 +395,9 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   terrain_thread.join();
   if (texture_thread.joinable()) texture_thread.join();
   if (store_thread.joinable()) store_thread.join();
+  // The stages' buffers, freed as they stopped, go back to the kernel now rather than at the
+  // next period (a soak's last RSS sample, taken here, had ~110 MB of freed heap still resident).
+  if (config_.release_period_ns > 0) release_free_heap();
   totals.texture_queue_high_water = texture_work.high_water();
   totals.store_queue_high_water = store_work.high_water();
   totals.painter = painter_name;

@@ -44,9 +44,9 @@ TEST(GroundMesh, VertexHeightIsTheTopGroundVoxelOfItsCell) {
   EXPECT_FLOAT_EQ(*mdb.height({3, 4}), 0.41F);
   const GroundNode* node = mdb.find({0, 0});
   ASSERT_NE(node, nullptr);
-  EXPECT_EQ(node->first_seen_ns[static_cast<std::size_t>(cell_index_in_node({3, 4}))], 100);
   EXPECT_EQ(node->measured_cells, 1);
-  EXPECT_EQ(node->voxels.size(), 3U);  // every ground voxel is kept
+  ASSERT_EQ(node->voxels.size(), 3U);  // every ground voxel is kept, the first with the vertex's first-seen time
+  EXPECT_EQ(node->voxels[0].stamp_ns, 100);
   EXPECT_FALSE(mdb.height({3, 5}));    // a hole stays a hole
   EXPECT_FALSE(mdb.height({500, 500}));
 }
