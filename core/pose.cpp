@@ -81,54 +81,57 @@ Eigen::Quaterniond rotation_exp(const Eigen::Vector3d& r) {
 
 }  // namespace
 
+void Trajectory::add_to_fit(OpenFit& fit, const Sample& of, const Sample& term) const {
+  // Least squares x(τ) = a + b·τ (+ c·τ²) with τ = t − t_i; the smoothed position is a. The
+  // attitude the same way in the tangent space at the sample: r_j = log(q_i⁻¹ q_j), smoothed
+  // q_i·exp(a).
+  const double tau = static_cast<double>(term.stamp_ns - of.stamp_ns) * 1e-9;
+  const Eigen::Vector3d powers(1.0, tau, tau * tau);
+  fit.normal += powers * powers.transpose();
+  fit.rhs.leftCols<3>() += powers * term.t_raw.transpose();
+  if (config_.smooth_attitude) {
+    fit.rhs.rightCols<3>() += powers * rotation_log(of.q_raw.conjugate() * term.q_raw).transpose();
+  }
+  ++fit.samples;
+}
+
+void Trajectory::solve_fit(const OpenFit& fit, Sample& s) const {
+  s.t = s.t_raw;
+  s.q = s.q_raw;
+  if (fit.samples < std::max(config_.smoothing_min_samples, 2)) return;
+  Eigen::Matrix<double, 1, 6> value;  // the polynomial's value at τ = 0
+  if (config_.smoothing_order >= 2) {
+    value = (fit.normal.inverse() * fit.rhs).row(0);
+  } else {
+    value = (fit.normal.topLeftCorner<2, 2>().inverse() * fit.rhs.topRows<2>()).row(0);
+  }
+  if (!value.allFinite()) return;
+  s.t = value.head<3>().transpose();
+  if (config_.smooth_attitude) s.q = (s.q_raw * rotation_exp(value.tail<3>().transpose())).normalized();
+}
+
 void Trajectory::smooth_tail() {
   const std::int64_t w = config_.smoothing_half_window_ns;
   if (w <= 0) return;
-  // The samples whose window the newest one entered: those within w of it.
-  const std::int64_t newest = samples_.back().stamp_ns;
-  std::size_t first = samples_.size() - 1;
-  while (first > 0 && samples_[first - 1].stamp_ns >= newest - w) --first;
-  for (std::size_t i = first; i < samples_.size(); ++i) {
-    const std::int64_t ti = samples_[i].stamp_ns;
-    std::size_t lo = i, hi = i;
-    while (lo > 0 && samples_[lo - 1].stamp_ns >= ti - w) --lo;
-    while (hi + 1 < samples_.size() && samples_[hi + 1].stamp_ns <= ti + w) ++hi;
-    const std::size_t n = hi - lo + 1;
-    Sample& s = samples_[i];
-    if (n < static_cast<std::size_t>(std::max(config_.smoothing_min_samples, 2))) {
-      s.t = s.t_raw;
-      s.q = s.q_raw;
-      continue;
-    }
-    // Least squares x(τ) = a + b·τ (+ c·τ²) with τ = t − t_i; the smoothed position is a. The
-    // attitude the same way in the tangent space at the sample: r_j = log(q_i⁻¹ q_j), smoothed
-    // q_i·exp(a).
-    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-    Eigen::Matrix<double, 3, 6> rhs = Eigen::Matrix<double, 3, 6>::Zero();  // rows: τ⁰, τ¹, τ²; columns: x, r
-    const Eigen::Quaterniond qi_inv = s.q_raw.conjugate();
-    for (std::size_t j = lo; j <= hi; ++j) {
-      const double tau = static_cast<double>(samples_[j].stamp_ns - ti) * 1e-9;
-      const Eigen::Vector3d powers(1.0, tau, tau * tau);
-      normal += powers * powers.transpose();
-      Eigen::Matrix<double, 1, 6> value;
-      value << samples_[j].t_raw.transpose(),
-          config_.smooth_attitude ? Eigen::RowVector3d(rotation_log(qi_inv * samples_[j].q_raw).transpose()) : Eigen::RowVector3d::Zero();
-      rhs += powers * value;
-    }
-    Eigen::Matrix<double, 1, 6> fit;  // the polynomial's value at τ = 0
-    if (config_.smoothing_order >= 2) {
-      fit = (normal.inverse() * rhs).row(0);
-    } else {
-      fit = (normal.topLeftCorner<2, 2>().inverse() * rhs.topRows<2>()).row(0);
-    }
-    if (!fit.allFinite()) {
-      s.t = s.t_raw;
-      s.q = s.q_raw;
-      continue;
-    }
-    s.t = fit.head<3>().transpose();
-    s.q = config_.smooth_attitude ? (s.q_raw * rotation_exp(fit.tail<3>().transpose())).normalized() : s.q_raw;
+  const Sample& newest = samples_.back();
+  while (open_.size() >= samples_.size()) open_.pop_front();  // (a keep_ns shorter than the window)
+  // Windows the newest sample is past are final.
+  while (!open_.empty() && samples_[samples_.size() - 1 - open_.size()].stamp_ns < newest.stamp_ns - w) {
+    open_.pop_front();
   }
+  // The newest sample joins every open window…
+  const std::size_t first_open = samples_.size() - 1 - open_.size();
+  for (std::size_t k = 0; k < open_.size(); ++k) {
+    Sample& s = samples_[first_open + k];
+    add_to_fit(open_[k], s, newest);
+    solve_fit(open_[k], s);
+  }
+  // …and opens its own, with the samples within w before it.
+  OpenFit& own = open_.emplace_back();
+  std::size_t lo = samples_.size() - 1;
+  while (lo > 0 && samples_[lo - 1].stamp_ns >= newest.stamp_ns - w) --lo;
+  for (std::size_t j = lo; j < samples_.size(); ++j) add_to_fit(own, newest, samples_[j]);
+  solve_fit(own, samples_.back());
 }
 
 Eigen::Isometry3d Trajectory::blend(const Sample& a, const Sample& b, double s) {

@@ -78,11 +78,23 @@ class Trajectory {
     Eigen::Vector3d t;      // smoothed
     Eigen::Vector3d t_raw;  // as appended
   };
+  // The least-squares sums of a sample whose window is still open (the newest sample lies within
+  // the half window after it): each new sample adds its term and the fit is solved again, so a
+  // sample costs one pass over the window's older half and one term per newer sample (refitting
+  // every open window at each sample was 5.9 ms of registration per sweep).
+  struct OpenFit {
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();           // Σ p pᵀ, p = (1, τ, τ²)
+    Eigen::Matrix<double, 3, 6> rhs = Eigen::Matrix<double, 3, 6>::Zero();  // Σ p (x, r)ᵀ
+    int samples = 0;
+  };
+  void add_to_fit(OpenFit& fit, const Sample& of, const Sample& term) const;
+  void solve_fit(const OpenFit& fit, Sample& s) const;
   void smooth_tail();
   static Eigen::Isometry3d blend(const Sample& a, const Sample& b, double s);
 
   TrajectoryConfig config_;
   std::deque<Sample> samples_;
+  std::deque<OpenFit> open_;  // of the newest open_.size() samples
 };
 
 }  // namespace terrascope

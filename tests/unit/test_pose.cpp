@@ -4,6 +4,7 @@
 #include <numbers>
 #include <vector>
 
+#include <Eigen/QR>
 #include <gtest/gtest.h>
 
 #include "core/flag_map.hpp"
@@ -206,6 +207,75 @@ TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
   EXPECT_FALSE(traj.append(20, bad));
   EXPECT_EQ(traj.size(), 1u);
   EXPECT_FALSE(Trajectory{}.pose_at(0));
+}
+
+// The smoothed pose of every sample against a second implementation: a least-squares fit by QR
+// of the samples within ±w of it that the trajectory had when the last one was appended (all
+// of the window in the middle, one-sided at the newest end), positions and — with attitude
+// smoothing — rotation vectors in the tangent space at the sample. Irregular 100 Hz stamps with
+// a 0.2 s dropout and 3 s at 20 Hz, so windows open and close unevenly and some hold fewer
+// samples than the minimum (those keep the sample as it was).
+TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
+  for (const bool attitude : {false, true}) {
+    TrajectoryConfig config;
+    config.smooth_attitude = attitude;
+    Trajectory traj(config);
+    std::vector<std::int64_t> stamps;
+    std::vector<Eigen::Isometry3d> poses;
+    std::uint32_t seed = 7;
+    auto noise = [&] {  // uniform in [−1, 1)
+      seed = seed * 1664525U + 1013904223U;
+      return static_cast<double>(seed >> 8) / static_cast<double>(1U << 23) - 1.0;
+    };
+    std::int64_t stamp = 0;
+    for (int i = 0; i < 400; ++i) {
+      const std::int64_t step = i == 100 ? 200'000'000 : (i >= 200 && i < 260 ? 50'000'000 : 10'000'000);
+      stamp += step + static_cast<std::int64_t>(2'000'000 * noise());
+      const double t = static_cast<double>(stamp) * 1e-9;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = Eigen::Vector3d(5.0 * std::sin(0.4 * t), 3.0 * t, 40.0) + 0.02 * Eigen::Vector3d(noise(), noise(), noise());
+      T.linear() = (Eigen::AngleAxisd(0.4 * t + 0.001 * noise(), Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(0.001 * noise(), Eigen::Vector3d::UnitX()))
+                       .toRotationMatrix();
+      ASSERT_TRUE(traj.append(stamp, T));
+      stamps.push_back(stamp);
+      poses.push_back(T);
+    }
+    const std::int64_t w = config.smoothing_half_window_ns;
+    int fitted = 0;
+    for (std::size_t i = 0; i < stamps.size(); ++i) {
+      std::vector<std::size_t> window;
+      for (std::size_t j = 0; j < stamps.size(); ++j) {
+        if (stamps[j] >= stamps[i] - w && stamps[j] <= stamps[i] + w) window.push_back(j);
+      }
+      const Eigen::Quaterniond qi(poses[i].linear());
+      Eigen::Vector3d t_expected = poses[i].translation();
+      Eigen::Quaterniond q_expected = qi;
+      if (window.size() >= static_cast<std::size_t>(config.smoothing_min_samples)) {
+        Eigen::MatrixXd A(window.size(), 3), X(window.size(), 6);
+        for (std::size_t k = 0; k < window.size(); ++k) {
+          const std::size_t j = window[k];
+          const double tau = static_cast<double>(stamps[j] - stamps[i]) * 1e-9;
+          A.row(static_cast<Eigen::Index>(k)) << 1.0, tau, tau * tau;
+          const Eigen::AngleAxisd r(qi.conjugate() * Eigen::Quaterniond(poses[j].linear()));
+          X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), (r.angle() * r.axis()).transpose();
+        }
+        const Eigen::MatrixXd coefficients = A.householderQr().solve(X);
+        t_expected = coefficients.block<1, 3>(0, 0).transpose();
+        if (attitude) {
+          const Eigen::Vector3d r = coefficients.block<1, 3>(0, 3).transpose();
+          if (r.norm() > 0.0) q_expected = qi * Eigen::Quaterniond(Eigen::AngleAxisd(r.norm(), r / r.norm()));
+        }
+        ++fitted;
+      }
+      const auto pose = traj.pose_at(stamps[i]);
+      ASSERT_TRUE(pose);
+      expect_near(pose->translation(), t_expected, 1e-7);
+      EXPECT_LT(Eigen::AngleAxisd(pose->linear().transpose() * q_expected.toRotationMatrix()).angle(), 1e-7) << i;
+    }
+    EXPECT_GT(fitted, 300);
+    EXPECT_LT(fitted, 350);  // the 20 Hz stretch has too few
+  }
 }
 
 }  // namespace
