@@ -11,6 +11,7 @@
 
 #include "core/terrain_exports.hpp"
 #include "app/cli_output.hpp"
+#include "app/cli_trajectory_option.hpp"
 #include "core/build_summary.hpp"
 #include "core/error.hpp"
 #include "core/kitti_raw_reader.hpp"
@@ -42,6 +43,7 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
   cmd.add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
   cmd.add_option("--method", args.method, "Ground segmentation: local (default) or paper (global histogram)")
       ->check(CLI::IsMember({"local", "paper"}));
+  add_attitude_smoothing_option(cmd, args.attitude_smoothing);
   cmd.add_option("--texture", args.texture,
                  "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
                  "be had (auto, the default), or not at all (off: the color mesh only)")
@@ -135,6 +137,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
   config.terrain.color = !args.no_color;
   config.terrain.segmentation.method =
       args.method == "paper" ? GroundMethod::kGlobalHistogram : GroundMethod::kLocalHistogram;
+  config.registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
   const bool texturing = !args.no_color && args.texture != "off";
   if (texturing) {
     config.make_painter = gpu::texture_painter_factory(*gpu::parse_texture_backend(args.texture),

@@ -30,6 +30,7 @@ struct BuildArgs {
   std::string texture_codec = "zstd";
   std::string top_view_path;
   std::string method = "local";  // local | paper
+  std::string attitude_smoothing = "tilt";  // off | tilt | full
   std::string texture = "auto";  // cpu | gl | auto | off
   std::string color_mesh_top_view_path;  // the color mesh's top view, for comparisons
   bool no_color = false;

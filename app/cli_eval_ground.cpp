@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_output.hpp"
+#include "app/cli_trajectory_option.hpp"
 #include "core/ground_eval.hpp"
 #include "core/sim/drives.hpp"
 
@@ -17,6 +18,7 @@ void add_eval_ground_command(CLI::App& app, EvalGroundArgs& args) {
   cmd->add_option("--seconds", args.seconds, "Length of each drive")->check(CLI::PositiveNumber);
   cmd->add_option("--drive", args.drive, "default, hilly or all")->check(CLI::IsMember({"default", "hilly", "all"}));
   cmd->add_option("--seed", args.seed, "World and navigation seed (1: the tuning seed)");
+  add_attitude_smoothing_option(*cmd, args.attitude_smoothing);
   cmd->add_option("--json", args.json_path, "Also write the scores as JSON");
   cmd->add_flag("-v,--verbose", args.verbose, "Also print the errors by SemanticKITTI class");
 }
@@ -39,7 +41,9 @@ int run_eval_ground(const EvalGroundArgs& args) {
     config.render_cameras = false;
     sim::SimSource source(config);
     auto labels = [&source](std::size_t) { return std::optional(source.truth().labels); };
-    const std::vector<GroundScores> scores = evaluate_ground(source, labels, RegistrationConfig{}, methods);
+    RegistrationConfig registration;
+    registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
+    const std::vector<GroundScores> scores = evaluate_ground(source, labels, registration, methods);
     for (std::size_t m = 0; m < methods.size(); ++m) {
       const GroundScores& s = scores[m];
       const std::size_t voxels = s.true_ground + s.false_ground + s.missed_ground + s.true_nonground;

@@ -16,6 +16,7 @@ struct EvalGroundArgs {
   double seconds = 60.0;
   std::string drive = "all";  // default | hilly | all
   std::uint64_t seed = 1;     // world and navigation seed
+  std::string attitude_smoothing = "tilt";  // off | tilt | full
   std::string json_path;
   bool verbose = false;
 };

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/cli_output.hpp"
+#include "app/cli_trajectory_option.hpp"
 #include "core/build_summary.hpp"
 #include "core/sim/drives.hpp"
 #include "core/sim/sim_camera.hpp"
@@ -33,6 +34,7 @@ void add_eval_texture_command(CLI::App& app, EvalTextureArgs& args) {
   cmd->add_option("--stride", args.stride, "Score every N-th texel along x and y")->check(CLI::PositiveNumber);
   cmd->add_option("--nav-noise", args.nav_noise, "Scale the simulated GPS/IMU noise (1: the default, 0: none)")
       ->check(CLI::NonNegativeNumber);
+  add_attitude_smoothing_option(*cmd, args.attitude_smoothing);
   cmd->add_option("--crop", args.crop_path, "Write the best-observed node side by side: texture | color mesh | truth");
   cmd->add_option("--json", args.json_path, "Also write the results as JSON");
 }
@@ -71,6 +73,7 @@ int run_eval_texture(const EvalTextureArgs& args) {
   sim::SimSource source(config);
   PipelineConfig pipeline_config;
   pipeline_config.registration.anchor = config.anchor;  // map (x, y) = world (x, y), where the truth is
+  pipeline_config.registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
   pipeline_config.make_painter = gpu::texture_painter_factory(
       *gpu::parse_texture_backend(args.texture), [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   TerrainPipeline pipeline(source, pipeline_config);

@@ -19,6 +19,7 @@ struct EvalTextureArgs {
   std::uint64_t seed = 1;
   std::string texture = "auto";  // cpu | gl | auto
   int stride = 2;                // score every stride-th texel along x and y
+  std::string attitude_smoothing = "tilt";  // off | tilt | full
   double nav_noise = 1.0;        // scales the simulated GPS/IMU noise (0: perfect poses)
   std::string crop_path;         // a side-by-side PNG: texture | color mesh | truth
   std::string json_path;

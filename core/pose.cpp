@@ -84,13 +84,19 @@ Eigen::Quaterniond rotation_exp(const Eigen::Vector3d& r) {
 void Trajectory::add_to_fit(OpenFit& fit, const Sample& of, const Sample& term) const {
   // Least squares x(τ) = a + b·τ (+ c·τ²) with τ = t − t_i; the smoothed position is a. The
   // attitude the same way in the tangent space at the sample: r_j = log(q_i⁻¹ q_j), smoothed
-  // q_i·exp(a).
+  // q_i·exp(a); for the tilt only, r_j less its component about the vertical u = q_i⁻¹·ẑ (a
+  // horizontal vector stays horizontal through the fit, so the heading stays as measured).
   const double tau = static_cast<double>(term.stamp_ns - of.stamp_ns) * 1e-9;
   const Eigen::Vector3d powers(1.0, tau, tau * tau);
   fit.normal += powers * powers.transpose();
   fit.rhs.leftCols<3>() += powers * term.t_raw.transpose();
-  if (config_.smooth_attitude) {
-    fit.rhs.rightCols<3>() += powers * rotation_log(of.q_raw.conjugate() * term.q_raw).transpose();
+  if (config_.attitude_smoothing != AttitudeSmoothing::off) {
+    Eigen::Vector3d r = rotation_log(of.q_raw.conjugate() * term.q_raw);
+    if (config_.attitude_smoothing == AttitudeSmoothing::tilt) {
+      const Eigen::Vector3d up = of.q_raw.conjugate() * Eigen::Vector3d::UnitZ();  // in the sample's frame
+      r -= r.dot(up) * up;
+    }
+    fit.rhs.rightCols<3>() += powers * r.transpose();
   }
   ++fit.samples;
 }
@@ -107,7 +113,7 @@ void Trajectory::solve_fit(const OpenFit& fit, Sample& s) const {
   }
   if (!value.allFinite()) return;
   s.t = value.head<3>().transpose();
-  if (config_.smooth_attitude) s.q = (s.q_raw * rotation_exp(value.tail<3>().transpose())).normalized();
+  if (config_.attitude_smoothing != AttitudeSmoothing::off) s.q = (s.q_raw * rotation_exp(value.tail<3>().transpose())).normalized();
 }
 
 void Trajectory::smooth_tail() {

@@ -30,6 +30,10 @@ NavSample nav_from_pose(std::int64_t stamp_ns, const Eigen::Isometry3d& T_world_
 // `heading_rad` (0 = east): pitch from the slope ahead, roll from the slope to the left.
 Eigen::Matrix3d attitude_on_ground(const Eigen::Vector3d& ground_normal, double heading_rad);
 
+// Which part of the attitude Trajectory smooths: none, the tilt (roll and pitch: rotation about
+// horizontal axes), or all of it (heading too).
+enum class AttitudeSmoothing { off, tilt, full };
+
 struct TrajectoryConfig {
   // How far past the first or last sample pose_at() may extrapolate (constant velocity).
   std::int64_t max_extrapolation_ns = 150'000'000;
@@ -48,10 +52,14 @@ struct TrajectoryConfig {
   std::int64_t smoothing_half_window_ns = 500'000'000;
   int smoothing_min_samples = 51;
   int smoothing_order = 2;
-  // Attitudes too. Off: a route's corners start with a step in yaw rate (0 → 0.48 rad/s on the
+  // Attitudes too. A route's corners start with a step in yaw rate (0 → 0.48 rad/s on the
   // simulator), which any fit over the window rounds off — by 3/16·w·ω/2 ≈ 22 mrad at ±0.5 s,
   // 40 times the simulated IMU's 0.5 mrad of noise (1–2 m at 60 m on the sanity test's drive).
-  bool smooth_attitude = false;
+  // Heading is also the part of the attitude that matters least to the map (0.5 mrad moves a
+  // point 15 m away by 7.5 mm across the view), while tilt moves it along a grazing view by
+  // d/h times as much (×9 at 15 m for a camera 1.7 m up). So by default only the tilt is
+  // smoothed: the rotation vectors' component about the world's vertical stays as measured.
+  AttitudeSmoothing attitude_smoothing = AttitudeSmoothing::tilt;
 };
 
 // Time-ordered T_world_imu samples, interpolated at any time (lerp + slerp).

@@ -26,25 +26,29 @@ std::vector<GroundScores> evaluate(const std::string& drive) {
 
 TEST(GroundAccuracy, DefaultDrive) {
   const std::vector<GroundScores> s = evaluate("default");
-  // Measured at seed 1: paper 84.00 / 94.80 / 89.07, local 93.45 / 99.95 / 96.59 (positions
-  // fitted by a quadratic over ±0.5 s; with a linear ±0.1 s fit 93.59 / 99.95 / 96.66; unsmoothed
-  // 94.06 / 99.95 / 96.91 over 4.04 M voxels, the ground a layer thicker).
+  // Measured at seed 1: paper 82.98 / 94.89 / 88.54, local 93.19 / 99.95 / 96.45 (positions and
+  // tilt fitted by a quadratic over ±0.5 s). Better poses score a little lower with fewer
+  // errors — the ground layer thins, the wall-base false ground stays: without the tilt fit
+  // 93.45 / 99.95 / 96.59 (146,686 false ground voxels, not 145,218; 2.09 M true ground, not
+  // 1.99 M); with a linear ±0.1 s fit of positions only 93.59 / 99.95 / 96.66; unsmoothed
+  // 94.06 / 99.95 / 96.91 over 4.04 M voxels.
   EXPECT_EQ(s[1].unlabeled, 0U);
-  EXPECT_GT(s[1].precision(), 93.3);
+  EXPECT_GT(s[1].precision(), 93.0);
   EXPECT_GT(s[1].recall(), 99.8);
-  EXPECT_GT(s[1].f1(), 96.4);
-  EXPECT_GT(s[0].f1(), 88.5);
+  EXPECT_GT(s[1].f1(), 96.3);
+  EXPECT_GT(s[0].f1(), 88.3);
   EXPECT_GT(s[1].f1(), s[0].f1() + 5.0);
 }
 
 TEST(GroundAccuracy, HillyDrive) {
   const std::vector<GroundScores> s = evaluate("hilly");
-  // Measured at seed 1: paper 76.40 / 92.98 / 83.88, local 93.92 / 99.79 / 96.77 (quadratic
-  // ±0.5 s; linear ±0.1 s 94.02 / 99.77 / 96.81; unsmoothed 94.53 / 99.75 / 97.07).
-  EXPECT_GT(s[1].precision(), 93.7);
+  // Measured at seed 1: paper 75.73 / 92.94 / 83.46, local 93.77 / 99.71 / 96.65 (positions and
+  // tilt, quadratic ±0.5 s; without the tilt fit 93.92 / 99.79 / 96.77; linear ±0.1 s fit of
+  // positions only 94.02 / 99.77 / 96.81; unsmoothed 94.53 / 99.75 / 97.07).
+  EXPECT_GT(s[1].precision(), 93.5);
   EXPECT_GT(s[1].recall(), 99.5);
   EXPECT_GT(s[1].f1(), 96.5);
-  EXPECT_GT(s[0].f1(), 83.5);
+  EXPECT_GT(s[0].f1(), 83.2);
   EXPECT_GT(s[1].f1(), s[0].f1() + 8.0);
 }
 

@@ -152,10 +152,11 @@ TEST(Trajectory, SmoothsA100HzTracksNoiseButNotSteadyMotionOrA10HzTrack) {
   EXPECT_NEAR(slow.pose_at(1'000'000'000)->translation().z(), at(1.0).translation().z() + 0.02, 1e-12);
 }
 
-TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsAttitudeOnlyWhenAsked) {
+TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsTiltByDefault) {
   // A corner of radius 8 m at 3.87 m/s (1.87 m/s² sideways, 0.48 rad/s of yaw), sampled at
   // 100 Hz. A linear fit over ±0.5 s would cut the corner by a·w²/6 ≈ 7.8 cm; the quadratic
-  // follows it. Attitude smoothing (off by default) follows a steady turn without lag.
+  // follows it. Attitude smoothing follows a steady turn without lag; by default it smooths
+  // the tilt (here the roll noise) and leaves the heading as measured.
   const double r = 8.0, v = 3.87, omega = v / r;
   auto at = [&](double t) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -165,9 +166,10 @@ TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsAttitudeOnlyWhenAsked) 
   };
   // ±0.03° of alternating roll and yaw noise on every other sample.
   const double noise = 0.0005;
-  TrajectoryConfig smoothing_attitude;
-  smoothing_attitude.smooth_attitude = true;
-  Trajectory clean, noisy, noisy_smoothed(smoothing_attitude), clean_smoothed(smoothing_attitude);
+  TrajectoryConfig full, off;
+  full.attitude_smoothing = AttitudeSmoothing::full;
+  off.attitude_smoothing = AttitudeSmoothing::off;
+  Trajectory clean, noisy, noisy_raw(off), noisy_full(full), clean_full(full);
   for (int i = 0; i <= 300; ++i) {
     const double t = i * 0.01;
     const double e = i % 2 == 0 ? noise : -noise;
@@ -175,10 +177,8 @@ TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsAttitudeOnlyWhenAsked) 
     T.linear() = T.linear() * Eigen::AngleAxisd(e, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                  Eigen::AngleAxisd(e, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const auto stamp = static_cast<std::int64_t>(i) * 10'000'000;
-    clean.append(stamp, at(t));
-    noisy.append(stamp, T);
-    noisy_smoothed.append(stamp, T);
-    clean_smoothed.append(stamp, at(t));
+    for (Trajectory* traj : {&noisy, &noisy_raw, &noisy_full}) traj->append(stamp, T);
+    for (Trajectory* traj : {&clean, &clean_full}) traj->append(stamp, at(t));
   }
   auto angle_error = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
     return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
@@ -186,15 +186,49 @@ TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsAttitudeOnlyWhenAsked) 
   for (const double t : {0.8, 1.5, 2.2}) {
     const auto stamp = static_cast<std::int64_t>(std::llround(t * 1e9));
     EXPECT_LT((clean.pose_at(stamp)->translation() - at(t).translation()).norm(), 0.002) << t;
-    // Left as measured: 0.0005 · √2 ≈ 0.0007 rad off.
-    EXPECT_NEAR(angle_error(*noisy.pose_at(stamp), at(t)), noise * std::sqrt(2.0), 1e-5) << t;
-    // Smoothed: the alternating noise averages out over 101 samples; a steady turn is followed.
-    EXPECT_LT(angle_error(*noisy_smoothed.pose_at(stamp), at(t)), 0.0001) << t;
-    EXPECT_LT(angle_error(*clean_smoothed.pose_at(stamp), at(t)), 1e-5) << t;
+    // Not smoothed: 0.0005 · √2 ≈ 0.0007 rad off; tilt only: the yaw's 0.0005 stays.
+    EXPECT_NEAR(angle_error(*noisy_raw.pose_at(stamp), at(t)), noise * std::sqrt(2.0), 1e-5) << t;
+    EXPECT_NEAR(angle_error(*noisy.pose_at(stamp), at(t)), noise, 1e-5) << t;
+    EXPECT_LT(angle_error(*clean.pose_at(stamp), at(t)), 1e-5) << t;
+    // All of it: the alternating noise averages out over 101 samples; a steady turn is followed.
+    EXPECT_LT(angle_error(*noisy_full.pose_at(stamp), at(t)), 0.0001) << t;
+    EXPECT_LT(angle_error(*clean_full.pose_at(stamp), at(t)), 1e-5) << t;
   }
   // The newest end (one-sided): still on the corner, not lagging it.
   EXPECT_LT((clean.pose_at(3'000'000'000)->translation() - at(3.0).translation()).norm(), 0.01);
-  EXPECT_LT(angle_error(*clean_smoothed.pose_at(3'000'000'000), at(3.0)), 0.001);
+  EXPECT_LT(angle_error(*clean_full.pose_at(3'000'000'000), at(3.0)), 0.001);
+}
+
+// Where a corner begins the yaw rate steps from 0 to ω. A fit over ±w rounds the heading off
+// there by 3/16·w·ω/2 (0.0225 rad for ±0.5 s and 0.48 rad/s: fit ω·max(0, τ) by a + b·τ + c·τ²
+// over [−w, w]); the tilt fit leaves the heading as measured and still averages the roll noise
+// — also on a 5 % grade, where the turn is about the world's vertical, not the body's z axis
+// (taking the body's x and y as the tilt would carry 0.05 of the rounding into it, ~1 mrad).
+TEST(Trajectory, TiltSmoothingKeepsTheHeadingStepWhereACornerBegins) {
+  const double omega = 0.48, grade = 0.05, noise = 0.0005, t_corner = 1.5;
+  auto truth = [&](double t) {
+    const double yaw = t > t_corner ? omega * (t - t_corner) : 0.0;
+    return Eigen::Matrix3d(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(-grade, Eigen::Vector3d::UnitY()));
+  };
+  TrajectoryConfig full;
+  full.attitude_smoothing = AttitudeSmoothing::full;
+  Trajectory tilt, all(full);
+  for (int i = 0; i <= 300; ++i) {
+    const double t = i * 0.01;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(3.87 * t, 0.0, 40.0 + 3.87 * grade * t);
+    T.linear() = truth(t) * Eigen::AngleAxisd(i % 2 == 0 ? noise : -noise, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const auto stamp = static_cast<std::int64_t>(i) * 10'000'000;
+    tilt.append(stamp, T);
+    all.append(stamp, T);
+  }
+  auto angle_error = [&](const Trajectory& traj, double t) {
+    const Eigen::Matrix3d R = traj.pose_at(static_cast<std::int64_t>(std::llround(t * 1e9)))->linear();
+    return Eigen::AngleAxisd(R.transpose() * truth(t)).angle();
+  };
+  for (const double t : {1.3, 1.5, 1.7}) EXPECT_LT(angle_error(tilt, t), 1e-4) << t;
+  EXPECT_NEAR(angle_error(all, t_corner), 3.0 / 16.0 * 0.5 * omega / 2.0, 0.002);
 }
 
 TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
@@ -212,13 +246,15 @@ TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
 // The smoothed pose of every sample against a second implementation: a least-squares fit by QR
 // of the samples within ±w of it that the trajectory had when the last one was appended (all
 // of the window in the middle, one-sided at the newest end), positions and — with attitude
-// smoothing — rotation vectors in the tangent space at the sample. Irregular 100 Hz stamps with
+// smoothing — rotation vectors in the tangent space at the sample (for the tilt, their two
+// coordinates across the sample's vertical). Irregular 100 Hz stamps with
 // a 0.2 s dropout and 3 s at 20 Hz, so windows open and close unevenly and some hold fewer
 // samples than the minimum (those keep the sample as it was).
 TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
-  for (const bool attitude : {false, true}) {
+  for (const AttitudeSmoothing mode : {AttitudeSmoothing::off, AttitudeSmoothing::tilt, AttitudeSmoothing::full}) {
+    const bool attitude = mode != AttitudeSmoothing::off;
     TrajectoryConfig config;
-    config.smooth_attitude = attitude;
+    config.attitude_smoothing = mode;
     Trajectory traj(config);
     std::vector<std::int64_t> stamps;
     std::vector<Eigen::Isometry3d> poses;
@@ -251,6 +287,10 @@ TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
       const Eigen::Quaterniond qi(poses[i].linear());
       Eigen::Vector3d t_expected = poses[i].translation();
       Eigen::Quaterniond q_expected = qi;
+      // The tilt: the rotation vector's coordinates along two horizontal axes of the sample's
+      // frame (orthogonal to its vertical u), fitted, and put back together.
+      const Eigen::Vector3d u = qi.conjugate() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
       if (window.size() >= static_cast<std::size_t>(config.smoothing_min_samples)) {
         Eigen::MatrixXd A(window.size(), 3), X(window.size(), 6);
         for (std::size_t k = 0; k < window.size(); ++k) {
@@ -258,12 +298,19 @@ TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
           const double tau = static_cast<double>(stamps[j] - stamps[i]) * 1e-9;
           A.row(static_cast<Eigen::Index>(k)) << 1.0, tau, tau * tau;
           const Eigen::AngleAxisd r(qi.conjugate() * Eigen::Quaterniond(poses[j].linear()));
-          X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), (r.angle() * r.axis()).transpose();
+          const Eigen::Vector3d rv = r.angle() * r.axis();
+          if (mode == AttitudeSmoothing::tilt) {
+            X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), rv.dot(e1), rv.dot(e2), 0.0;
+          } else {
+            X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), rv.transpose();
+          }
         }
         const Eigen::MatrixXd coefficients = A.householderQr().solve(X);
         t_expected = coefficients.block<1, 3>(0, 0).transpose();
         if (attitude) {
-          const Eigen::Vector3d r = coefficients.block<1, 3>(0, 3).transpose();
+          const Eigen::Vector3d r = mode == AttitudeSmoothing::tilt
+                                        ? Eigen::Vector3d(coefficients(0, 3) * e1 + coefficients(0, 4) * e2)
+                                        : Eigen::Vector3d(coefficients.block<1, 3>(0, 3).transpose());
           if (r.norm() > 0.0) q_expected = qi * Eigen::Quaterniond(Eigen::AngleAxisd(r.norm(), r / r.norm()));
         }
         ++fitted;
@@ -271,7 +318,8 @@ TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
       const auto pose = traj.pose_at(stamps[i]);
       ASSERT_TRUE(pose);
       expect_near(pose->translation(), t_expected, 1e-7);
-      EXPECT_LT(Eigen::AngleAxisd(pose->linear().transpose() * q_expected.toRotationMatrix()).angle(), 1e-7) << i;
+      EXPECT_LT(Eigen::AngleAxisd(pose->linear().transpose() * q_expected.toRotationMatrix()).angle(), 1e-7)
+          << i << " " << static_cast<int>(mode);
     }
     EXPECT_GT(fitted, 300);
     EXPECT_LT(fitted, 350);  // the 20 Hz stretch has too few
