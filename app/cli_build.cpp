@@ -173,6 +173,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
   });
   sample_memory(summary, nullptr);
   summary.store_queue_high_water = totals.store_queue_high_water;
+  summary.store_queue_waits = totals.store_queue_waits;
   summary.wall_s = totals.wall_s;
   summary.batches_dropped = totals.batches_dropped;
   const TerrainBuilder& terrain = pipeline.terrain();

@@ -32,7 +32,8 @@ class BoundedQueue {
   // `item`) once the queue is closed, including when close() ends the wait.
   bool push(T item) {
     std::unique_lock lock(mutex_);
-    if (policy_ == OverflowPolicy::kBlock) {
+    if (policy_ == OverflowPolicy::kBlock && !closed_ && items_.size() >= capacity_) {
+      ++waits_;
       not_full_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
     }
     if (closed_) return false;
@@ -90,6 +91,10 @@ class BoundedQueue {
     const std::lock_guard lock(mutex_);
     return dropped_;
   }
+  std::size_t waits() const {  // pushes that found the queue full and waited (kBlock)
+    const std::lock_guard lock(mutex_);
+    return waits_;
+  }
   std::size_t high_water() const {  // the largest size() seen
     const std::lock_guard lock(mutex_);
     return high_water_;
@@ -115,6 +120,7 @@ class BoundedQueue {
   std::deque<T> items_;
   bool closed_ = false;
   std::size_t dropped_ = 0;
+  std::size_t waits_ = 0;
   std::size_t high_water_ = 0;
 };
 

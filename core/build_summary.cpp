@@ -45,6 +45,11 @@ void BuildSummary::add(const BatchReport& r) {
     ++durable_batches;
     store_write_ms.push_back(r.store.write_ms);
     max_store_queue_depth = std::max(max_store_queue_depth, r.store.queue_depth);
+    const SlowWrite slow{r.store.map_index, r.store.write_ms, r.store.queue_depth, r.store.textures, r.store.parts};
+    const auto at = std::find_if(slowest_writes.begin(), slowest_writes.end(),
+                                 [&](const SlowWrite& w) { return w.write_ms < slow.write_ms; });
+    if (at != slowest_writes.end() || slowest_writes.size() < kSlowestWrites) slowest_writes.insert(at, slow);
+    if (slowest_writes.size() > kSlowestWrites) slowest_writes.pop_back();
     paging = r.store.paging;
     max_resident_nodes = std::max(max_resident_nodes, paging.resident_nodes);
     max_resident_textures = std::max(max_resident_textures, paging.resident_textures);
@@ -89,6 +94,7 @@ std::string BuildSummary::to_json() const {
                   {"median_write_ms", median(store_write_ms)},
                   {"max_write_ms", store_write_ms.empty() ? 0.0 : *std::max_element(store_write_ms.begin(), store_write_ms.end())},
                   {"queue_high_water", store_queue_high_water},
+                  {"queue_full_waits", store_queue_waits},
                   {"max_queue_depth", max_store_queue_depth},
                   {"max_resident_nodes", max_resident_nodes},
                   {"max_resident_textures", max_resident_textures},
@@ -97,7 +103,23 @@ std::string BuildSummary::to_json() const {
                   {"textures_loaded", paging.textures_loaded},
                   {"textures_evicted", paging.textures_evicted},
                   {"texture_writes_deferred", paging.textures_deferred},
-                  {"flag_bits_restored", paging.bits_restored}};
+                  {"flag_bits_restored", paging.bits_restored},
+                  {"restore_reads", paging.restore_reads}};
+    nlohmann::json slowest = nlohmann::json::array();
+    for (const SlowWrite& w : slowest_writes) {
+      slowest.push_back({{"map_index", w.map_index},
+                         {"write_ms", w.write_ms},
+                         {"queue_depth", w.queue_depth},
+                         {"voxels_ms", w.parts.voxels_ms},
+                         {"compact_ms", w.parts.compact_ms},
+                         {"compacted_nodes", w.parts.compacted_nodes},
+                         {"compacted_voxels", w.parts.compacted_voxels},
+                         {"colors_ms", w.parts.colors_ms},
+                         {"textures", w.textures},
+                         {"textures_ms", w.parts.textures_ms},
+                         {"commit_ms", w.parts.commit_ms}});
+    }
+    j["store"]["slowest_writes"] = slowest;
   }
   if (!rss_mb.empty()) {
     nlohmann::json series = nlohmann::json::array();
@@ -180,10 +202,13 @@ std::string BuildSummary::to_text() const {
   }
   if (!map_path.empty()) {
     std::snprintf(buf, sizeof buf,
-                  "  store %s: %zu batches durable; write %.2f ms median, queue high water %zu; resident at most %zu "
+                  "  store %s: %zu batches durable; write %.2f ms median, %.0f ms at most, queue high water %zu, "
+                  "%zu waits for the writer; resident at most %zu "
                   "nodes, %zu textures; %zu nodes and %zu textures read back, %zu flag-map bits restored; %zu texture "
                   "writes put off (writer behind)\n",
-                  map_path.c_str(), durable_batches, median(store_write_ms), store_queue_high_water, max_resident_nodes,
+                  map_path.c_str(), durable_batches, median(store_write_ms),
+                  store_write_ms.empty() ? 0.0 : *std::max_element(store_write_ms.begin(), store_write_ms.end()),
+                  store_queue_high_water, store_queue_waits, max_resident_nodes,
                   max_resident_textures, paging.nodes_loaded, paging.textures_loaded, paging.bits_restored,
                   paging.textures_deferred);
     text += buf;

@@ -52,8 +52,19 @@ struct BuildSummary {
   std::string map_path;
   std::size_t durable_batches = 0;
   std::size_t store_queue_high_water = 0;
+  std::size_t store_queue_waits = 0;  // pushes that waited for the writer (the pipeline stalled)
   std::vector<double> store_write_ms;
   std::size_t max_store_queue_depth = 0;
+  // The slowest writes (at most kSlowestWrites, slowest first) and where their time went.
+  struct SlowWrite {
+    std::int64_t map_index = 0;
+    double write_ms = 0.0;
+    std::size_t queue_depth = 0;
+    std::size_t textures = 0;
+    StoreWriteTimes parts;
+  };
+  static constexpr std::size_t kSlowestWrites = 8;
+  std::vector<SlowWrite> slowest_writes;
   PagingStats paging;  // the last batch's
   std::size_t max_resident_nodes = 0, max_resident_textures = 0;
   // Resident memory over the drive: (log seconds, MB), sampled by the caller, and the heap in

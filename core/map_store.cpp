@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -130,6 +131,8 @@ struct MapStore::Impl {
   std::string where;
   MapOpen mode = MapOpen::kRead;
   std::int64_t session = 0;
+  // Merges not done yet: (node, merge its blocks up to this batch), oldest first, a node once.
+  std::deque<std::pair<NodeKey, std::int64_t>> compactions;
 
   ~Impl() {
     statements.clear();
@@ -290,8 +293,14 @@ std::int64_t MapStore::begin_session(const std::string& source) {
   return impl_->session;
 }
 
-void MapStore::write(const StoreBatch& batch) {
+StoreWriteTimes MapStore::write(const StoreBatch& batch) {
   if (impl_->mode != MapOpen::kWrite) throw StoreError(impl_->where + ": opened for reading only");
+  StoreWriteTimes times;
+  auto lap = [last = std::chrono::steady_clock::now()](double& into) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    into += std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+  };
   impl_->exec("BEGIN IMMEDIATE", "starting a batch");
   try {
     if (batch.anchor) set_anchor(*batch.anchor);
@@ -336,7 +345,28 @@ void MapStore::write(const StoreBatch& batch) {
         s.run();
       }
     }
-    for (const NodeKey& key : batch.compact) compact_node(key);
+    lap(times.voxels_ms);
+    auto& queue = impl_->compactions;
+    for (const NodeKey& key : batch.compact) {
+      const auto queued = std::find_if(queue.begin(), queue.end(), [&](const auto& c) { return c.first == key; });
+      if (queued != queue.end()) {
+        queued->second = batch.index;
+      } else {
+        queue.emplace_back(key, batch.index);
+      }
+    }
+    // If this write fails, the merges it took are lost with it: the blocks stay as they were.
+    const auto t_compact = std::chrono::steady_clock::now();
+    while (!queue.empty()) {
+      const auto [key, through] = queue.front();
+      queue.pop_front();
+      const std::size_t merged = compact_node(key, through);
+      times.compacted_nodes += merged > 0 ? 1 : 0;
+      times.compacted_voxels += merged;
+      const double spent = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_compact).count();
+      if (batch.is_batch && spent >= compaction_budget_ms_) break;
+    }
+    lap(times.compact_ms);
     if (!batch.node_colors.empty()) {
       Statement& s = impl_->cached(
           "INSERT INTO node_colors(node_x, node_y, created_ns, batch, data) VALUES (?, ?, ?, ?, ?)"
@@ -346,6 +376,7 @@ void MapStore::write(const StoreBatch& batch) {
         s.bind(5, c.colors).run();
       }
     }
+    lap(times.colors_ms);
     if (!batch.textures.empty() || !batch.new_nodes.empty()) {
       Statement& latest = impl_->cached(
           "SELECT valid_from_ns FROM textures WHERE node_x = ? AND node_y = ? ORDER BY valid_from_ns DESC LIMIT 1");
@@ -384,7 +415,9 @@ void MapStore::write(const StoreBatch& batch) {
         }
       }
     }
+    lap(times.textures_ms);
     impl_->exec("COMMIT", "committing a batch");
+    lap(times.commit_ms);
   } catch (const StoreError& e) {
     sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
     throw StoreError(std::string(e.what()) + "; batch " + std::to_string(batch.index) +
@@ -393,18 +426,38 @@ void MapStore::write(const StoreBatch& batch) {
     sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;
   }
+  return times;
 }
 
-void MapStore::compact_node(NodeKey key) {
-  Statement& count = impl_->cached("SELECT count(*) FROM voxel_blocks WHERE node_x = ? AND node_y = ?");
-  count.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y});
-  const std::int64_t blocks = count.step() ? count.i64(0) : 0;
-  count.reset();
-  if (blocks < 2) return;
+std::size_t MapStore::compactions_queued() const { return impl_->compactions.size(); }
+
+// Size-tiered: the newest blocks up to `through` are merged, and older ones with them while
+// each is no larger than what is merged so far. A node read back and left again merges its
+// new voxels (and the blocks of about their size), not all its voxels each time: its blocks
+// grow in sizes like a binary counter's digits, a few per node, and a voxel is rewritten
+// about log₂(visits) times. Blocks after `through` (the node came back while the merge waited)
+// are left alone, so the merged block's batch is never newer than one a reader has seen
+// committed before it read the node back.
+std::size_t MapStore::compact_node(NodeKey key, std::int64_t through) {
+  Statement& sizes = impl_->cached(
+      "SELECT batch, count FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND batch <= ? ORDER BY batch DESC");
+  sizes.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, through);
+  std::int64_t first_batch = 0, merged_count = 0, blocks = 0;
+  while (sizes.step()) {
+    const std::int64_t count = sizes.i64(1);
+    if (blocks > 0 && count > merged_count) break;
+    first_batch = sizes.i64(0);
+    merged_count += count;
+    ++blocks;
+  }
+  sizes.reset();
+  if (blocks < 2) return 0;
   Statement& read = impl_->cached(
-      "SELECT batch, first_ns, ground, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? ORDER BY batch");
-  read.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y});
+      "SELECT batch, first_ns, ground, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND batch BETWEEN ? AND ?"
+      " ORDER BY batch");
+  read.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, first_batch).bind(4, through);
   std::vector<ColoredVoxel> voxels;
+  voxels.reserve(static_cast<std::size_t>(merged_count));
   std::int64_t last_batch = 0, first_ns = std::numeric_limits<std::int64_t>::max(), ground = 0;
   try {
     while (read.step()) {
@@ -418,16 +471,18 @@ void MapStore::compact_node(NodeKey key) {
     }
   } catch (const ParseError&) {
     read.reset();
-    return;  // a damaged block stays as it is, for verify to report
+    return 0;  // a damaged block stays as it is, for verify to report
   }
   read.reset();
-  Statement& erase = impl_->cached("DELETE FROM voxel_blocks WHERE node_x = ? AND node_y = ?");
-  erase.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).run();
+  Statement& erase =
+      impl_->cached("DELETE FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND batch BETWEEN ? AND ?");
+  erase.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, first_batch).bind(4, through).run();
   Statement& insert = impl_->cached(
       "INSERT INTO voxel_blocks(node_x, node_y, batch, first_ns, count, ground, data) VALUES (?, ?, ?, ?, ?, ?, ?)");
   const Blob data = encode_voxels(voxels);
   insert.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, last_batch).bind(4, first_ns);
   insert.bind(5, static_cast<std::int64_t>(voxels.size())).bind(6, ground).bind(7, data).run();
+  return voxels.size();
 }
 
 void remove_map_files(const std::filesystem::path& path) {

@@ -79,12 +79,23 @@ struct StoreBatch {
     std::shared_ptr<const std::vector<std::uint32_t>> texels;
   };
   std::vector<Texture> textures;
-  // Nodes that left memory: their voxel blocks (one per batch that touched them) are merged
-  // into one, so that reading a node back costs one row, not hundreds.
+  // Nodes that left memory with this batch: their voxel blocks (one per batch that touched
+  // them) up to this batch are merged, so that reading a node back costs a few rows, not
+  // hundreds. The writer queues the merges and spreads them over its next writes.
   std::vector<NodeKey> compact;
   // Nodes whose first voxels this batch brings: in a textured map each gets a texture row now
   // (all unmapped unless `textures` has it), so that every node of the map has one.
   std::vector<NodeKey> new_nodes;
+};
+
+// Where one write() spent its time (ms), to find what stalls the writer.
+struct StoreWriteTimes {
+  double voxels_ms = 0.0;    // the batch row and its voxel blocks
+  double compact_ms = 0.0;   // merging the blocks of the nodes that left memory
+  double colors_ms = 0.0;    // node colors
+  double textures_ms = 0.0;  // encoding and writing textures
+  double commit_ms = 0.0;    // COMMIT, with the WAL checkpoint SQLite runs in it
+  std::size_t compacted_nodes = 0, compacted_voxels = 0;
 };
 
 struct BatchPose {
@@ -138,7 +149,12 @@ class MapStore {
   // less than `texture_version_period_ns` before; otherwise it starts a new version.
   void set_texture_version_period(std::int64_t ns) { texture_version_period_ns_ = ns; }
   void set_texture_codec(TextureCodec codec) { texture_codec_ = codec; }
-  void write(const StoreBatch& batch);
+  // Block merges (StoreBatch::compact) wait in a queue; each write() takes merges from it until
+  // it has spent this long on them (at least one), a write that is no batch (the final flush)
+  // all of them. A column of nodes leaving memory at once merged in one write was 0.4–0.7 s.
+  void set_compaction_budget(double ms) { compaction_budget_ms_ = ms; }
+  std::size_t compactions_queued() const;
+  StoreWriteTimes write(const StoreBatch& batch);
 
   std::int64_t next_batch_index() const;
   // The newest first-seen time of the voxels of batches up to `batch` (the batch's time where a
@@ -162,13 +178,16 @@ class MapStore {
   VerifyReport verify() const;
 
  private:
-  void compact_node(NodeKey key);
+  // Merges the node's newest blocks of batches up to `through` into one (see the .cpp);
+  // returns the voxels merged (0: nothing to merge).
+  std::size_t compact_node(NodeKey key, std::int64_t through);
 
   struct Impl;
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;
   std::int64_t texture_version_period_ns_ = 5'000'000'000;
   TextureCodec texture_codec_ = TextureCodec::kZstd;
+  double compaction_budget_ms_ = 10.0;
 };
 
 }  // namespace terrascope

@@ -21,6 +21,28 @@ Rect window_rect(const VoxelKey& center, const FlagMapConfig& c) {
           (center.y + c.half_extent_y) * mu};
 }
 
+// Voxel key boxes, half-open in each axis.
+struct KeyBox {
+  std::int64_t lo[3], hi[3];
+  bool empty() const { return lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]; }
+  KeyBox clipped(const KeyBox& o) const {
+    KeyBox b{};
+    for (int i = 0; i < 3; ++i) b.lo[i] = std::max(lo[i], o.lo[i]), b.hi[i] = std::min(hi[i], o.hi[i]);
+    return b;
+  }
+  bool contains(const KeyBox& o) const {
+    for (int i = 0; i < 3; ++i) {
+      if (o.lo[i] < lo[i] || o.hi[i] > hi[i]) return false;
+    }
+    return true;
+  }
+};
+
+KeyBox window_keys(const VoxelKey& c, const FlagMapConfig& f) {
+  return {{std::int64_t{c.x} - f.half_extent_x, std::int64_t{c.y} - f.half_extent_y, std::int64_t{c.z} - f.half_extent_z},
+          {std::int64_t{c.x} + f.half_extent_x, std::int64_t{c.y} + f.half_extent_y, std::int64_t{c.z} + f.half_extent_z}};
+}
+
 Rect node_rect(NodeKey k, double node_m) { return {k.x * node_m, k.y * node_m, (k.x + 1) * node_m, (k.y + 1) * node_m}; }
 
 // The distance from a point to the nearest point of a node's square.
@@ -69,7 +91,8 @@ std::vector<ColoredVoxel> TerrainPager::load(NodeKey key) {
   std::vector<ColoredVoxel> voxels = reader_->voxels(key);
   const std::optional<Blob> colors = reader_->node_colors(key);
   terrain_.restore(voxels, colors ? &*colors : nullptr, node_name(*reader_, key), false);
-  resident_[key];
+  Resident& resident = resident_[key];
+  for (const ColoredVoxel& v : voxels) resident.spans(v.key.z);
   ++stats_.nodes_loaded;
   if (const GroundNode* node = terrain_.mdb().find(key)) known.written_revision = node->revision;
   return voxels;
@@ -84,6 +107,7 @@ void TerrainPager::restore_bits(FlagMap& map, NodeKey key, const Resident& resid
   if (stored == nullptr) {
     read = reader_->voxels(key, INT64_MAX, committed);
     stored = &read;
+    ++stats_.restore_reads;
   }
   for (const ColoredVoxel& v : *stored) stats_.bits_restored += map.test_and_set(v.key) ? 1U : 0U;
   for (const auto& [batch, k] : resident.recent_keys) {
@@ -105,13 +129,20 @@ void TerrainPager::on_window_moved(FlagMap& map, const std::optional<VoxelKey>& 
     restore_bits(map, key, resident_.at(key), &voxels);
     loaded.insert(key);
   }
-  // The resident nodes whose voxels may have left the window before: all of them after a
-  // vertical move.
-  const bool all = !previous_center || previous_center->z != map.center().z;
-  const Rect before = previous_center ? window_rect(*previous_center, map.config()) : Rect{0, 0, 0, 0};
+  // The resident nodes with voxels where the window has just come (which may have left it
+  // before): where the node's voxels span, within the window now, is not all within the window
+  // before. The window follows the robot's height too, so most moves also bring in a voxel
+  // layer or two at the top or bottom; a node whose voxels lie between them, or one along the
+  // window's sides, has nothing to restore.
+  const KeyBox now = window_keys(map.center(), map.config());
+  const std::optional<KeyBox> before =
+      previous_center ? std::optional(window_keys(*previous_center, map.config())) : std::nullopt;
   for (const auto& [key, resident] : resident_) {
-    const Rect r = node_rect(key, node_m_);
-    if (loaded.contains(key) || !r.overlaps(window) || (!all && before.contains(r))) continue;
+    if (loaded.contains(key) || resident.z_min > resident.z_max) continue;
+    const KeyBox node{{std::int64_t{key.x} * kNodeCells, std::int64_t{key.y} * kNodeCells, resident.z_min},
+                      {std::int64_t{key.x + 1} * kNodeCells, std::int64_t{key.y + 1} * kNodeCells, std::int64_t{resident.z_max} + 1}};
+    const KeyBox inside = node.clipped(now);
+    if (inside.empty() || (before && before->contains(inside))) continue;
     restore_bits(map, key, resident, nullptr);
   }
 }
@@ -130,6 +161,7 @@ void TerrainPager::after_batch(const FlagMap& map, const std::optional<Eigen::Ve
     Known& known = known_[key];
     Resident& resident = resident_[key];  // a new node starts away from the robot: its chunk is paged below
     resident.recent_keys.emplace_back(index, v.key);
+    resident.spans(v.key.z);
     if (v.cls == VoxelClass::kGround && !known.ground) {
       known.ground = true;
       out.new_nodes.push_back(key);

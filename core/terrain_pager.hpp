@@ -61,6 +61,7 @@ struct PagingStats {
   std::size_t textures_loaded = 0;
   std::size_t textures_evicted = 0;
   std::size_t bits_restored = 0;  // flag-map bits set again from stored voxels
+  std::size_t restore_reads = 0;  // total: resident nodes' voxels read from the store for that
   std::size_t texture_bytes_queued = 0;  // texture copies waiting for the writer, after this batch
   std::size_t textures_deferred = 0;     // total: due texture writes put off, the writer behind
   std::size_t key_bytes = 0;      // the keys of the batches the writer has not committed (capacity)
@@ -91,6 +92,11 @@ class TerrainPager {
     // their batch: the store has the rest.
     std::vector<std::pair<std::int64_t, VoxelKey>> recent_keys;
     bool near = false;                // its PDB chunk is in memory
+    // The voxel layers (key z) its voxels span: a window move that only brings in layers
+    // above or below them has nothing of this node to restore.
+    std::int32_t z_min = std::numeric_limits<std::int32_t>::max();
+    std::int32_t z_max = std::numeric_limits<std::int32_t>::min();
+    void spans(std::int32_t z) { z_min = std::min(z_min, z), z_max = std::max(z_max, z); }
     // While not near: its nonground voxels of the batches the writer has not committed yet.
     std::vector<std::pair<std::int64_t, ColoredVoxel>> pending;
   };

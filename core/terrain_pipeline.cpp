@@ -347,7 +347,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
         while (auto work = store_work.pop()) {
           const std::size_t depth = store_work.size();
           const auto t0 = Clock::now();
-          writer_->write(work->batch);
+          const StoreWriteTimes parts = writer_->write(work->batch);
           const std::size_t textures = work->batch.textures.size();
           std::size_t texture_bytes = 0;
           for (const StoreBatch::Texture& t : work->batch.textures) texture_bytes += t.texels->size() * sizeof(std::uint32_t);
@@ -358,6 +358,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
           stats.durable = true;
           stats.write_ms = ms_between(t0, Clock::now());
           stats.queue_depth = depth;
+          stats.parts = parts;
           stats.voxels = work->batch.voxels.size();
           stats.node_colors = work->batch.node_colors.size();
           stats.textures = textures;
@@ -400,6 +401,7 @@ PipelineTotals TerrainPipeline::run(const std::function<void(const BatchReport&)
   if (config_.release_period_ns > 0) release_free_heap();
   totals.texture_queue_high_water = texture_work.high_water();
   totals.store_queue_high_water = store_work.high_water();
+  totals.store_queue_waits = store_work.waits();
   totals.painter = painter_name;
   totals.batches_dropped = batches.dropped();
   totals.queue_high_water = batches.high_water();

@@ -62,6 +62,7 @@ struct StoreBatchStats {
   bool durable = false;         // committed to the map file before this report
   double write_ms = 0.0;
   std::size_t queue_depth = 0;  // batches waiting for the writer when this one was written
+  StoreWriteTimes parts;        // where write_ms went
   std::size_t voxels = 0, node_colors = 0, textures = 0;
   PagingStats paging;  // after this batch (texture counts from the texture stage)
 };
@@ -100,6 +101,7 @@ struct PipelineTotals {
   std::size_t queue_high_water = 0;
   std::size_t texture_queue_high_water = 0;
   std::size_t store_queue_high_water = 0;
+  std::size_t store_queue_waits = 0;  // batches the stage before the writer held, its queue full: stalls
   std::size_t heap_releases = 0;  // free heap pages returned to the kernel (release_period_ns)
   std::string painter;  // the texture stage's painter ("cpu", "gl"), empty without one
   double wall_s = 0.0;

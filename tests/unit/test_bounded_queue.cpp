@@ -1,4 +1,4 @@
-// The queue between pipeline threads: order, the two overflow policies, close(). No assert
+// The queue between pipeline threads: order, the two overflow policies, close(), waits. No assert
 // depends on how long anything takes: threads meet through latches and joins.
 
 #include <chrono>
@@ -98,6 +98,30 @@ TEST(BoundedQueue, CloseWakesABlockedPushAndPendingItemsStillDrain) {
   EXPECT_EQ(q.pop(), 1);
   EXPECT_EQ(q.pop(), 2);
   EXPECT_EQ(q.pop(), std::nullopt);
+}
+
+// waits() counts the pushes that found the queue full — what a stage stalled behind the next
+// one; a push with room, and a dropping queue, never wait.
+TEST(BoundedQueue, CountsThePushesThatWaitedForRoom) {
+  BoundedQueue<int> q(2, OverflowPolicy::kBlock);
+  ASSERT_TRUE(q.push(1));
+  ASSERT_TRUE(q.push(2));
+  EXPECT_EQ(q.waits(), 0u);
+  std::thread producer([&] { EXPECT_TRUE(q.push(3)); });
+  while (q.waits() == 0) std::this_thread::yield();  // the producer is in its wait
+  EXPECT_EQ(q.pop(), 1);
+  producer.join();
+  EXPECT_EQ(q.waits(), 1u);
+  EXPECT_EQ(q.pop(), 2);
+  EXPECT_TRUE(q.push(4));  // room: no wait
+  EXPECT_EQ(q.waits(), 1u);
+  EXPECT_EQ(q.pop(), 3);
+  EXPECT_EQ(q.pop(), 4);
+
+  BoundedQueue<int> dropping(1, OverflowPolicy::kDropOldest);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(dropping.push(i));
+  EXPECT_EQ(dropping.waits(), 0u);
+  EXPECT_EQ(dropping.dropped(), 2u);
 }
 
 }  // namespace

@@ -267,6 +267,79 @@ TEST(MapStore, BadFilesGiveClearErrors) {
   expect_store_error(temp_map("missing.terrain"), MapOpen::kView, "no such map file");
 }
 
+// (batch, voxel count) of each of a node's voxel blocks, oldest first, read with SQLite itself.
+std::vector<std::pair<std::int64_t, std::int64_t>> blocks_of(const fs::path& path, NodeKey key) {
+  sqlite3* db = nullptr;
+  std::vector<std::pair<std::int64_t, std::int64_t>> out;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return out;
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, "SELECT batch, count FROM voxel_blocks WHERE node_x = ? AND node_y = ? ORDER BY batch", -1, &s,
+                     nullptr);
+  sqlite3_bind_int(s, 1, key.x);
+  sqlite3_bind_int(s, 2, key.y);
+  while (sqlite3_step(s) == SQLITE_ROW) out.emplace_back(sqlite3_column_int64(s, 0), sqlite3_column_int64(s, 1));
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return out;
+}
+
+// Merges wait in the writer's queue and take one write each (a zero budget); a node that came
+// back before its merge ran keeps its newer blocks apart, so a read cut at the batch it was
+// read back after still finds every older voxel; the final flush does what is left; a node that
+// leaves again merges its new blocks, and older ones only while they are no larger than what is
+// merged so far (sizes 8, 2, 2 → 8, 4; then 8, 4, 2, 2 → 16).
+TEST(MapStore, MergesAreSpreadOverWritesAndMergeNewBlocksFirst) {
+  using Blocks = std::vector<std::pair<std::int64_t, std::int64_t>>;
+  const fs::path path = temp_map("spread.terrain");
+  const NodeKey a{0, 0}, b{1, 0}, c{2, 0};
+  MapStore store(path, MapOpen::kWrite);
+  store.begin_session("unit test");
+  store.set_compaction_budget(0.0);
+  std::vector<ColoredVoxel> written_b;
+  int next = 0;  // distinct voxel keys: x in 0–127 is node a, 128–255 b, 256– c
+  auto write = [&](std::int64_t index, std::vector<NodeKey> into, std::vector<NodeKey> compact, bool is_batch = true) {
+    StoreBatch batch;
+    batch.index = index;
+    batch.is_batch = is_batch;
+    batch.stamp_ns = index * kSecond;
+    for (const NodeKey& k : into) {
+      for (int i = 0; i < 2; ++i, ++next) {
+        batch.voxels.push_back(voxel(128 * k.x + next % 100, 3, 0, batch.stamp_ns + next, VoxelClass::kNonground));
+        if (k == b) written_b.push_back(batch.voxels.back());
+      }
+    }
+    batch.compact = std::move(compact);
+    store.write(batch);
+  };
+  for (std::int64_t i = 0; i < 3; ++i) write(i, {a, b, c}, {});
+  write(3, {a, b, c}, {a, b, c});  // all three leave memory
+  EXPECT_EQ(blocks_of(path, a), (Blocks{{3, 8}}));
+  EXPECT_EQ(blocks_of(path, b), (Blocks{{0, 2}, {1, 2}, {2, 2}, {3, 2}}));
+  EXPECT_EQ(store.compactions_queued(), 2U);
+
+  write(4, {b}, {});  // b is back (read after batch 3) before its merge ran
+  EXPECT_EQ(blocks_of(path, b), (Blocks{{3, 8}, {4, 2}}));
+  EXPECT_EQ(store.voxels(b, INT64_MAX, 3).size(), 8U);
+  EXPECT_EQ(blocks_of(path, c), (Blocks{{0, 2}, {1, 2}, {2, 2}, {3, 2}}));
+
+  write(5, {b}, {b});  // b leaves again; c's merge, queued first, goes first
+  EXPECT_EQ(blocks_of(path, c), (Blocks{{3, 8}}));
+  EXPECT_EQ(blocks_of(path, b), (Blocks{{3, 8}, {4, 2}, {5, 2}}));
+  EXPECT_EQ(store.compactions_queued(), 1U);
+
+  write(6, {}, {}, false);  // the final flush: everything queued
+  EXPECT_EQ(blocks_of(path, b), (Blocks{{3, 8}, {5, 4}}));
+  EXPECT_EQ(store.compactions_queued(), 0U);
+
+  write(6, {b}, {});
+  write(7, {b}, {b});
+  EXPECT_EQ(blocks_of(path, b), (Blocks{{7, 16}}));
+  const std::vector<ColoredVoxel> read = store.voxels(b);
+  ASSERT_EQ(read.size(), written_b.size());
+  for (std::size_t i = 0; i < read.size(); ++i) expect_same(read[i], written_b[i]);
+  EXPECT_TRUE(store.verify().ok());
+}
+
 // A node's blocks merged into one (compaction) still cut exactly at any batch, by the newest
 // first-seen time of each batch's voxels (schema 2). A schema-1 map refuses a read-only open,
 // migrates on a write open and keeps everything; its batches fall back to their own times.
