@@ -726,6 +726,7 @@ void MainWindow::start_past_playback() {
   const SessionInfo& info = session_->info();
   past_from_ns_ = shown_time_ns_ > 0 && shown_time_ns_ < info.end_ns ? shown_time_ns_ : info.begin_ns;
   past_clock_.start();
+  past_clock_start_ms_ = playback_clock_ms ? playback_clock_ms() : 0;
   past_playing_ = true;
   past_timer_->start();
 }
@@ -741,7 +742,8 @@ void MainWindow::past_tick() {
   if (!session_ || !past_playing_ || query_pending_) return;
   const SessionInfo& info = session_->info();
   const double speed = speed_->currentData().toDouble();
-  const auto t = past_from_ns_ + static_cast<std::int64_t>(static_cast<double>(past_clock_.elapsed()) * 1e6 * speed);
+  const std::int64_t elapsed_ms = playback_clock_ms ? playback_clock_ms() - past_clock_start_ms_ : past_clock_.elapsed();
+  const auto t = past_from_ns_ + static_cast<std::int64_t>(static_cast<double>(elapsed_ms) * 1e6 * speed);
   const std::int64_t newest = info.view_only ? info.end_ns : session_->processed_ns();
   if (t >= newest) {
     stop_past_playback();

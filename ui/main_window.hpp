@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -80,6 +81,10 @@ class MainWindow : public QMainWindow {
   void set_playing(bool playing);
   bool playing() const;
   void set_speed(double speed);  // the nearest of 0.25, 0.5, 1, 2, 4, 8
+  // The clock that playback through the map runs on (ms, any origin): the wall clock unless set.
+  // Each step asks for the view at the time this clock says, so a test that steps it sees the
+  // same views however long each query of the map takes.
+  std::function<std::int64_t()> playback_clock_ms;
   // The last measurement: second point − first (world ENU metres), once two points are picked.
   std::optional<Eigen::Vector3d> measured() const;
   // Writes the exports of what the view shows (voxels.ply, ground.glb, ground.obj, …) from the
@@ -170,6 +175,7 @@ class MainWindow : public QMainWindow {
   bool query_pending_ = false;     // a past view is on its way
   std::int64_t past_from_ns_ = 0;
   QElapsedTimer past_clock_;
+  std::int64_t past_clock_start_ms_ = 0;  // playback_clock_ms() when playback began
   std::deque<std::int64_t> recent_batches_ms_;  // wall times of the last live batches (rate)
   QElapsedTimer wall_;
   double render_ms_sum_ = 0.0;

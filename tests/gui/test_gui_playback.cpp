@@ -283,7 +283,12 @@ void play_check_and_scrub(const fs::path& log, const std::string& tag, const Exp
   // Play from the middle: the view goes on through the map's batches, in order, to the newest.
   std::vector<std::int64_t> replayed;
   auto replay = QObject::connect(&w, &MainWindow::past_shown, [&] { replayed.push_back(w.shown_batch().value_or(-1)); });
-  w.set_speed(1.0);  // each past view is a query of the whole map: at 1× several fit in
+  // Each past view is a query of the whole map; the playback clock moves 0.5 s a step, so the
+  // views on the way do not depend on how fast those queries are (beside other tests they took
+  // longer than the rest of the log at 1×, and playback went straight to the newest batch).
+  std::int64_t clock_ms = 0;
+  w.playback_clock_ms = [&] { return clock_ms += 500; };
+  w.set_speed(1.0);
   w.set_playing(true);
   EXPECT_TRUE(w.playing());
   const auto last_batch = static_cast<std::int64_t>(reader.size() - 1);
