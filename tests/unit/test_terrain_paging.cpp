@@ -34,7 +34,7 @@ fs::path fresh_map(const std::string& name) {
 
 // Three times round the default route at 8 m/s, LiDAR only. Without the store restoring the
 // flag-map bits of mapped ground, the second and third loops register the same voxels again —
-// as many new voxels per point as the first loop (a bare 3-loop run: 19.9 M voxels for the
+// as many new voxels per point as the first loop (a bare 3-loop run: 19.0 M voxels for the
 // first loop's 6.5 M) — and verify() finds the duplicate keys.
 TEST(TerrainPaging, ThreeLoopsOfTheSameStreetsAddNoDuplicateVoxels) {
   sim::SimConfig sim = *sim::standard_drive("default", 1, 1.0);
