@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled because VTK's MPI module target needs it (TOOLCHAIN.md).
+# C is enabled because VTK's MPI module target needs it (docs/toolchain.md).
 project(terrascope VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -16,8 +16,9 @@ option(TERRASCOPE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 include(GNUInstallDirs)
 include(TerrascopeWarnings)
 include(TerrascopeCcache)
+include(TerrascopeParts)
 
-# Qt6 must be found before anything (PCL) that could pull Qt5 in (TOOLCHAIN.md).
+# Qt6 must be found before anything (PCL) that could pull Qt5 in (docs/toolchain.md).
 if(TERRASCOPE_BUILD_UI)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets)
 endif()
@@ -36,6 +37,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
 add_subdirectory(core)
+add_subdirectory(sim)
 add_subdirectory(gpu)
 if(TERRASCOPE_BUILD_UI)
   add_subdirectory(ui)

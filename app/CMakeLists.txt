@@ -1,6 +1,6 @@
 add_executable(terrascope-cli terrascope_cli.cpp cli_register.cpp cli_eval_ground.cpp cli_eval_texture.cpp cli_build.cpp cli_live.cpp
   cli_map.cpp)
-target_link_libraries(terrascope-cli PRIVATE terrascope_core terrascope_gpu CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(terrascope-cli PRIVATE terrascope_core terrascope_sim terrascope_gpu CLI11::CLI11 nlohmann_json::nlohmann_json)
 terrascope_set_warnings(terrascope-cli)
 
 if(TERRASCOPE_BUILD_UI)
@@ -10,7 +10,7 @@ if(TERRASCOPE_BUILD_UI)
 endif()
 
 add_executable(terrascope-sim terrascope_sim.cpp)
-target_link_libraries(terrascope-sim PRIVATE terrascope_core CLI11::CLI11 opencv_imgcodecs)
+target_link_libraries(terrascope-sim PRIVATE terrascope_core terrascope_sim CLI11::CLI11 opencv_imgcodecs)
 terrascope_set_warnings(terrascope-sim)
 
 install(TARGETS terrascope-cli terrascope-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

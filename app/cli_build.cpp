@@ -9,17 +9,16 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/terrain_exports.hpp"
+#include "core/export/terrain_exports.hpp"
 #include "app/cli_output.hpp"
-#include "app/cli_trajectory_option.hpp"
-#include "core/build_summary.hpp"
-#include "core/error.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/link_recording.hpp"
-#include "core/sim/drives.hpp"
-#include "core/terrain_pipeline.hpp"
-#include "core/process_memory.hpp"
-#include "core/terrain_at_time.hpp"
+#include "app/cli_enum_options.hpp"
+#include "core/pipeline/build_summary.hpp"
+#include "core/base/error.hpp"
+#include "core/pipeline/source_registry.hpp"
+#include "sim/drives.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "core/base/process_memory.hpp"
+#include "core/pipeline/map_export.hpp"
 #include "gpu/texture_backend.hpp"
 
 namespace terrascope::cli {
@@ -33,21 +32,21 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
   cmd.callback([out, map] {
     if (out->count() == 0 && map->count() == 0) throw CLI::RequiredError("--out or --map");
   });
+  cmd.add_option("--voxel-size", args.voxel_size_m,
+                 "Voxel size μ in metres, the map's grid (default 0.1; a continued map keeps its own)")
+      ->check(CLI::Range(0.02, 1.0));
   cmd.add_option("--rss-every", args.rss_period_s, "Sample resident memory every this many seconds of log")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--texture-versions", args.texture_version_s,
                  "Keep a node texture version at most this often (seconds) in the map")
       ->check(CLI::PositiveNumber);
-  cmd.add_option("--texture-codec", args.texture_codec, "Node textures in the map: zstd (default) or png")
-      ->check(CLI::IsMember({"zstd", "png"}));
+  add_texture_codec_option(cmd, args.texture_codec);
   cmd.add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
-  cmd.add_option("--method", args.method, "Ground segmentation: local (default) or paper (global histogram)")
-      ->check(CLI::IsMember({"local", "paper"}));
+  add_ground_method_option(cmd, args.method);
   add_attitude_smoothing_option(cmd, args.attitude_smoothing);
-  cmd.add_option("--texture", args.texture,
-                 "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context can "
-                 "be had (auto, the default), or not at all (off: the color mesh only)")
-      ->check(CLI::IsMember({"cpu", "gl", "auto", "off"}));
+  add_texture_option(cmd, args.texture,
+                     "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context "
+                     "can be had (auto, the default), or not at all (off: the color mesh only)");
   cmd.add_option("--color-mesh-top-view", args.color_mesh_top_view_path,
                  "Also write the top view of the color mesh (one color per vertex), for comparison");
   cmd.add_flag("--no-color", args.no_color, "Do not project voxels and vertices into the camera images");
@@ -57,7 +56,7 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
 void add_build_command(CLI::App& app, BuildArgs& args) {
   CLI::App* cmd =
       app.add_subcommand("build", "Build the terrain (PDB voxels, MDB ground mesh) from a log and export it");
-  auto* input = cmd->add_option("input", args.input, "KITTI raw drive directory or simulator recording");
+  auto* input = cmd->add_option("input", args.input, "The log to map: " + accepted_inputs() + " (not a map)");
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
@@ -83,8 +82,12 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     config.nav.attitude_sigma_rad *= args.nav_noise;
     return std::make_unique<sim::SimSource>(config);
   }
-  if (is_link_recording(args.input)) return std::make_unique<LinkRecordingSource>(args.input);
-  return std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = !args.no_color});
+  // Which source reads the input, as the application decides (core/pipeline/source_registry.hpp).
+  const InputKind kind = identify_input(args.input);
+  if (!args.quiet) {
+    std::printf("input: %s (%s)\n", args.input.c_str(), std::string(input_kind_info(kind).name).c_str());
+  }
+  return open_log(kind, args.input, SourceOptions{.load_images = !args.no_color});
 }
 
 void sample_memory(BuildSummary& summary, const BatchReport* report) {
@@ -112,7 +115,7 @@ void sample_memory(BuildSummary& summary, const BatchReport* report) {
 
 int run_build(const BuildArgs& args) {
   if (args.input.empty() && args.sim_seconds <= 0.0) {
-    std::cerr << "build: give a KITTI drive directory, a recording or --sim SECONDS\n";
+    std::cerr << "build: give a log (" << accepted_inputs() << ") or --sim SECONDS\n";
     return 2;
   }
   std::unique_ptr<BatchSource> source = open_source(args);
@@ -131,24 +134,21 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
 
   PipelineConfig config;
   config.mode = mode;
-  // Live, a batch the terrain stage cannot take is dropped (the receiver never waits); 2 s of
-  // batches absorb a passing lag, a lasting one still drops.
-  if (mode == SourceMode::kLive) config.queue_capacity = 20;
+  if (args.voxel_size_m) config.grid = GridConfig{.voxel_size_m = *args.voxel_size_m};
   config.terrain.color = !args.no_color;
-  config.terrain.segmentation.method =
-      args.method == "paper" ? GroundMethod::kGlobalHistogram : GroundMethod::kLocalHistogram;
-  config.registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
-  const bool texturing = !args.no_color && args.texture != "off";
+  config.terrain.segmentation.method = args.method;
+  config.registration.trajectory.attitude_smoothing = args.attitude_smoothing;
+  const bool texturing = !args.no_color && args.texture != gpu::TextureBackend::kOff;
   if (texturing) {
-    config.make_painter = gpu::texture_painter_factory(*gpu::parse_texture_backend(args.texture),
+    config.make_painter = gpu::texture_painter_factory(args.texture,
                                                        [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   }
   if (!args.map_path.empty()) {
     StoreConfig store;
     store.path = args.map_path;
     store.source_name = source->name();
-    store.texture_version_period_ns = static_cast<std::int64_t>(args.texture_version_s * 1e9);
-    store.texture_codec = args.texture_codec == "png" ? TextureCodec::kPng : TextureCodec::kZstd;
+    store.write.texture_version_period_ns = static_cast<std::int64_t>(args.texture_version_s * 1e9);
+    store.write.texture_codec = args.texture_codec;
     config.store = store;
   }
   TerrainPipeline pipeline(*source, config);
@@ -224,12 +224,10 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
     write_terrain_exports(out_dir, e);
     return 0;
   }
-  const std::vector<NodeKey> keys = store->node_keys();
-  const TerrainState state = terrain_at(*store, keys, INT64_MAX, config.terrain.mesh);
-  e.nonground.emplace_back(state.nonground);
-  e.mdb = &state.mdb;
-  e.tdb = texturing ? &state.tdb : nullptr;
-  write_terrain_exports(out_dir, e);
+  export_map(*store, MapMoment{}, out_dir,
+             MapExportOptions{.textures = texturing ? MapTextures::kAlways : MapTextures::kNever,
+                              .top_view_path = args.top_view_path,
+                              .color_mesh_top_view_path = args.color_mesh_top_view_path});
   return 0;
 }
 

@@ -6,9 +6,11 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
-#include "core/terrain_pipeline.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "gpu/texture_backend.hpp"
 
 namespace CLI {
 class App;
@@ -23,15 +25,16 @@ struct BuildArgs {
   std::uint64_t seed = 1;       // simulator world and navigation
   double nav_noise = 1.0;       // simulator GPS/IMU noise scale (0: perfect navigation)
   double speed_mps = 0.0;       // simulator route speed; 0: the default (3.87 m/s, the paper's)
+  std::optional<double> voxel_size_m;  // the map's grid; unset: a continued map's, else the default
   std::string out_dir;
   std::string map_path;             // write (or continue) this map file
   double rss_period_s = 30.0;       // resident memory sampled every this many seconds of log
   double texture_version_s = 5.0;   // texture versions kept at most this often per node
-  std::string texture_codec = "zstd";
+  TextureCodec texture_codec = MapWriteConfig{}.texture_codec;
   std::string top_view_path;
-  std::string method = "local";  // local | paper
-  std::string attitude_smoothing = "tilt";  // off | tilt | full
-  std::string texture = "auto";  // cpu | gl | auto | off
+  GroundMethod method = GroundSegmentationConfig{}.method;
+  AttitudeSmoothing attitude_smoothing = TrajectoryConfig{}.attitude_smoothing;
+  gpu::TextureBackend texture = gpu::TextureBackend::kAuto;
   std::string color_mesh_top_view_path;  // the color mesh's top view, for comparisons
   bool no_color = false;
   bool quiet = false;

@@ -7,9 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_output.hpp"
-#include "app/cli_trajectory_option.hpp"
-#include "core/ground_eval.hpp"
-#include "core/sim/drives.hpp"
+#include "app/cli_enum_options.hpp"
+#include "core/eval/ground_eval.hpp"
+#include "sim/drives.hpp"
 
 namespace terrascope::cli {
 
@@ -42,7 +42,7 @@ int run_eval_ground(const EvalGroundArgs& args) {
     sim::SimSource source(config);
     auto labels = [&source](std::size_t) { return std::optional(source.truth().labels); };
     RegistrationConfig registration;
-    registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
+    registration.trajectory.attitude_smoothing = args.attitude_smoothing;
     const std::vector<GroundScores> scores = evaluate_ground(source, labels, registration, methods);
     for (std::size_t m = 0; m < methods.size(); ++m) {
       const GroundScores& s = scores[m];

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string>
 
+#include "core/geometry/pose.hpp"
+
 namespace CLI {
 class App;
 }
@@ -16,7 +18,7 @@ struct EvalGroundArgs {
   double seconds = 60.0;
   std::string drive = "all";  // default | hilly | all
   std::uint64_t seed = 1;     // world and navigation seed
-  std::string attitude_smoothing = "tilt";  // off | tilt | full
+  AttitudeSmoothing attitude_smoothing = TrajectoryConfig{}.attitude_smoothing;
   std::string json_path;
   bool verbose = false;
 };

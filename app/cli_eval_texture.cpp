@@ -11,15 +11,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/cli_output.hpp"
-#include "app/cli_trajectory_option.hpp"
-#include "core/build_summary.hpp"
-#include "core/sim/drives.hpp"
-#include "core/sim/sim_camera.hpp"
-#include "core/sim/world_layout.hpp"
-#include "core/terrain_pipeline.hpp"
-#include "core/texture_eval.hpp"
-#include "core/texture_image.hpp"
-#include "core/top_view.hpp"
+#include "app/cli_enum_options.hpp"
+#include "core/pipeline/build_summary.hpp"
+#include "sim/drives.hpp"
+#include "sim/sim_camera.hpp"
+#include "sim/world_layout.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "core/eval/texture_eval.hpp"
+#include "core/export/texture_image.hpp"
+#include "core/export/top_view.hpp"
 #include "gpu/texture_backend.hpp"
 
 namespace terrascope::cli {
@@ -30,7 +30,7 @@ void add_eval_texture_command(CLI::App& app, EvalTextureArgs& args) {
   cmd->add_option("--seconds", args.seconds, "Length of the drive")->check(CLI::PositiveNumber);
   cmd->add_option("--drive", args.drive, "default or hilly")->check(CLI::IsMember({"default", "hilly"}));
   cmd->add_option("--seed", args.seed, "World and navigation seed");
-  cmd->add_option("--texture", args.texture, "Painter: gl, cpu or auto")->check(CLI::IsMember({"cpu", "gl", "auto"}));
+  add_texture_option(*cmd, args.texture, "Painter: gl, cpu or auto", false);
   cmd->add_option("--stride", args.stride, "Score every N-th texel along x and y")->check(CLI::PositiveNumber);
   cmd->add_option("--nav-noise", args.nav_noise, "Scale the simulated GPS/IMU noise (1: the default, 0: none)")
       ->check(CLI::NonNegativeNumber);
@@ -73,9 +73,9 @@ int run_eval_texture(const EvalTextureArgs& args) {
   sim::SimSource source(config);
   PipelineConfig pipeline_config;
   pipeline_config.registration.anchor = config.anchor;  // map (x, y) = world (x, y), where the truth is
-  pipeline_config.registration.trajectory.attitude_smoothing = *parse_attitude_smoothing(args.attitude_smoothing);
+  pipeline_config.registration.trajectory.attitude_smoothing = args.attitude_smoothing;
   pipeline_config.make_painter = gpu::texture_painter_factory(
-      *gpu::parse_texture_backend(args.texture), [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
+      args.texture, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   TerrainPipeline pipeline(source, pipeline_config);
   BuildSummary summary;
   const PipelineTotals totals = pipeline.run([&](const BatchReport& r) { summary.add(r); });

@@ -7,6 +7,9 @@
 #include <cstdint>
 #include <string>
 
+#include "core/geometry/pose.hpp"
+#include "gpu/texture_backend.hpp"
+
 namespace CLI {
 class App;
 }
@@ -17,9 +20,9 @@ struct EvalTextureArgs {
   double seconds = 60.0;
   std::string drive = "default";  // default | hilly
   std::uint64_t seed = 1;
-  std::string texture = "auto";  // cpu | gl | auto
+  gpu::TextureBackend texture = gpu::TextureBackend::kAuto;  // not kOff
   int stride = 2;                // score every stride-th texel along x and y
-  std::string attitude_smoothing = "tilt";  // off | tilt | full
+  AttitudeSmoothing attitude_smoothing = TrajectoryConfig{}.attitude_smoothing;
   double nav_noise = 1.0;        // scales the simulated GPS/IMU noise (0: perfect poses)
   std::string crop_path;         // a side-by-side PNG: texture | color mesh | truth
   std::string json_path;

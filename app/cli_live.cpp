@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_output.hpp"
-#include "core/live_source.hpp"
-#include "core/robot_link.hpp"
+#include "core/link/live_source.hpp"
+#include "core/link/robot_link.hpp"
 
 namespace terrascope::cli {
 namespace {

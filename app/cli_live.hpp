@@ -8,7 +8,7 @@
 #include <string>
 
 #include "app/cli_build.hpp"
-#include "core/robot_profile.hpp"
+#include "core/link/robot_profile.hpp"
 
 namespace CLI {
 class App;

@@ -6,10 +6,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "core/terrain_exports.hpp"
 #include "app/cli_output.hpp"
-#include "core/map_store.hpp"
-#include "core/terrain_at_time.hpp"
+#include "core/store/map_store.hpp"
+#include "core/pipeline/map_export.hpp"
 
 namespace terrascope::cli {
 
@@ -89,28 +88,12 @@ int run_verify(const MapArgs& args) {
 
 int run_export(const MapArgs& args) {
   const MapStore store(args.map_path, MapOpen::kView);
-  const std::optional<BatchPose> first = [&]() -> std::optional<BatchPose> {
-    const std::vector<BatchPose> t = store.trajectory();
-    if (t.empty()) return std::nullopt;
-    return t.front();
-  }();
-  if (!first) throw StoreError(args.map_path + ": the map holds no batch");
-  const std::int64_t at_ns =
-      args.at_s < 0 ? INT64_MAX : first->stamp_ns + static_cast<std::int64_t>(args.at_s * 1e9);
-  const std::vector<NodeKey> keys = store.node_keys();
-  GroundMeshConfig mesh;
-  if (const auto cell = store.meta("cell_size_m")) mesh.cell_size_m = std::stod(*cell);
-  const TerrainState state = terrain_at(store, keys, at_ns, mesh);
+  MapMoment at;
+  if (args.at_s >= 0) at.seconds_after_start = args.at_s;
+  const MapExportCounts n = export_map(store, at, args.out_dir, MapExportOptions{.top_view_path = args.top_view_path});
   std::printf("%s at %s: %zu voxels (%zu ground), %zu nodes, %zu textures\n", args.map_path.c_str(),
-              args.at_s < 0 ? "the end" : (std::to_string(args.at_s) + " s").c_str(),
-              state.nonground.size() + state.ground_voxels, state.ground_voxels, state.mdb.nodes().size(),
-              state.tdb.size());
-  TerrainExport e;
-  e.nonground.emplace_back(state.nonground);
-  e.mdb = &state.mdb;
-  e.tdb = state.tdb.size() > 0 ? &state.tdb : nullptr;
-  e.top_view_path = args.top_view_path;
-  write_terrain_exports(args.out_dir, e);
+              args.at_s < 0 ? "the end" : (std::to_string(args.at_s) + " s").c_str(), n.voxels, n.ground_voxels, n.nodes,
+              n.textures);
   return 0;
 }
 

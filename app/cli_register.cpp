@@ -7,16 +7,16 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli_output.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/ply_writer.hpp"
-#include "core/registration_run.hpp"
-#include "core/sim/sim_source.hpp"
+#include "core/pipeline/source_registry.hpp"
+#include "core/export/ply_writer.hpp"
+#include "core/pipeline/registration_run.hpp"
+#include "sim/sim_source.hpp"
 
 namespace terrascope::cli {
 
 void add_register_command(CLI::App& app, RegisterArgs& args) {
   CLI::App* cmd = app.add_subcommand("register", "Register LiDAR sweeps into the voxel flag map (Eq. 1, Eq. 2)");
-  auto* input = cmd->add_option("input", args.input, "KITTI raw drive directory (…/2011_09_26_drive_0013_sync)");
+  auto* input = cmd->add_option("input", args.input, "The log to register: " + accepted_inputs() + " (not a map)");
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
@@ -28,7 +28,7 @@ void add_register_command(CLI::App& app, RegisterArgs& args) {
 
 int run_register(const RegisterArgs& args) {
   if (args.input.empty() && args.sim_seconds <= 0.0) {
-    std::cerr << "register: give a KITTI drive directory or --sim SECONDS\n";
+    std::cerr << "register: give a log (" << accepted_inputs() << ") or --sim SECONDS\n";
     return 2;
   }
   std::unique_ptr<BatchSource> source;
@@ -38,11 +38,12 @@ int run_register(const RegisterArgs& args) {
     config.render_cameras = false;  // registration uses the LiDAR and the navigation only
     source = std::make_unique<sim::SimSource>(config);
   } else {
-    source = std::make_unique<KittiRawReader>(args.input, KittiReaderOptions{.load_images = false});
+    // Which source reads the input, as the application decides (core/pipeline/source_registry.hpp).
+    source = open_log(args.input, SourceOptions{.load_images = false});
   }
 
   RegistrationRunOptions options;
-  if (args.voxel_size_m > 0.0) options.registration.flag_map.voxel_size_m = args.voxel_size_m;
+  if (args.voxel_size_m > 0.0) apply_grid(GridConfig{.voxel_size_m = args.voxel_size_m}, options.registration);
   options.keep_voxels = !args.ply_path.empty();
   const auto result = run_registration(*source, options, [&](const BatchLine& line) {
     if (!args.quiet) std::printf("%s\n", format_batch_line(line).c_str());

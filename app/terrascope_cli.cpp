@@ -11,8 +11,8 @@
 #include "app/cli_eval_texture.hpp"
 #include "app/cli_live.hpp"
 #include "app/cli_register.hpp"
-#include "core/allocator_tuning.hpp"
-#include "core/error.hpp"
+#include "core/base/allocator_tuning.hpp"
+#include "core/base/error.hpp"
 #include "gpu/headless_gl_context.hpp"
 
 namespace {

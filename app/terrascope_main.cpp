@@ -15,7 +15,9 @@
 
 #include <string>
 
-#include "core/allocator_tuning.hpp"
+#include "core/base/allocator_tuning.hpp"
+#include "core/pipeline/source_registry.hpp"
+#include "app/cli_enum_options.hpp"
 #include "ui/main_window.hpp"
 #include "ui/vtk_view_widget.hpp"
 
@@ -31,9 +33,10 @@ void print_shown(const terrascope::ui::MainWindow& w) {
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
   CLI::App app{"Terrascope: live photo-textured terrain for robot operators"};
-  std::string input, texture = "auto", screenshot;
+  std::string input, screenshot;
+  terrascope::gpu::TextureBackend texture = terrascope::gpu::TextureBackend::kAuto;
   double sim_seconds = 120.0, speed = 1.0, seek_s = -1.0;
-  app.add_option("input", input, "A KITTI raw drive or simulator recording folder, or a map file (.terrain)");
+  app.add_option("input", input, "What to open: " + terrascope::accepted_inputs());
   auto* sim_option = app.add_option("--sim", sim_seconds, "Play a simulated drive of this many seconds as a log")
                          ->check(CLI::PositiveNumber);
   std::string connect_host, profile, key;
@@ -43,8 +46,7 @@ int main(int argc, char** argv) {
   app.add_option("--key", key, "With --connect: the command key file (otherwise the profile's)");
   app.add_option("--live-seconds", live_seconds, "Live, with --screenshot: run this long, then save")
       ->check(CLI::PositiveNumber);
-  app.add_option("--texture", texture, "Texture painter: auto, gl, cpu or off")
-      ->check(CLI::IsMember({"auto", "gl", "cpu", "off"}));
+  terrascope::cli::add_texture_option(app, texture, "Texture painter: auto, gl, cpu or off");
   app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
   app.add_option("--screenshot", screenshot, "Play to the end, save the window to this PNG and quit");
   app.add_option("--seek", seek_s, "With --screenshot: scrub back to this many seconds into the log first");

@@ -1,4 +1,4 @@
-# Writes a GLSL file into a C++ source as a raw string literal (STYLE.md 12: shaders are embedded
+# Writes a GLSL file into a C++ source as a raw string literal (docs/style.md §12: shaders are embedded
 # at build time, never read from a path at run time). Run as a script:
 #   cmake -DINPUT=x.comp -DOUTPUT=x.cpp -DHEADER=gpu/shader_sources.hpp -DSYMBOL=kName -P EmbedShader.cmake
 foreach(var INPUT OUTPUT HEADER SYMBOL)

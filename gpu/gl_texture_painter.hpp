@@ -1,7 +1,7 @@
 #pragma once
-// The GLSL compute twin of CpuTexturePainter (ARCHITECTURE.md §5): one dispatch of
+// The GLSL compute twin of CpuTexturePainter (docs/architecture.md §5): one dispatch of
 // resources/shaders/paint_node_texture.comp per job, one invocation per texel, implementing the
-// mapping core/texture_job.hpp states. The painter owns a headless GL context made current on
+// mapping core/terrain/texture_job.hpp states. The painter owns a headless GL context made current on
 // the thread that creates it, and is used on that thread only (the pipeline's texture thread
 // creates it there): paint() from another thread throws GpuError. Destroy it on that thread
 // too, or after it has ended, so its GL objects are freed with the context current.
@@ -10,7 +10,7 @@
 #include <memory>
 #include <span>
 
-#include "core/texture_job.hpp"
+#include "core/terrain/texture_job.hpp"
 #include "gpu/headless_gl_context.hpp"
 
 namespace terrascope::gpu {

@@ -1,12 +1,12 @@
 #pragma once
 // A headless OpenGL ≥ 4.3 core context for compute work, created with EGL on Mesa's
 // surfaceless platform (no X server needed). It is made current on the thread that calls
-// make_current() and never shared with the UI's context (ARCHITECTURE.md §5).
+// make_current() and never shared with the UI's context (docs/architecture.md §5).
 
 #include <memory>
 #include <string>
 
-#include "core/error.hpp"
+#include "core/base/error.hpp"
 
 namespace terrascope::gpu {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The GLSL sources of resources/shaders/, compiled into the library (STYLE.md 12): the build
+// The GLSL sources of resources/shaders/, compiled into the library (docs/style.md §12): the build
 // turns each .comp into a generated .cpp (cmake/EmbedShader.cmake), rebuilt when it changes.
 
 #include <string_view>

@@ -1,15 +1,21 @@
 #include "gpu/texture_backend.hpp"
 
-#include "core/texture_painter_cpu.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 #include "gpu/gl_texture_painter.hpp"
 
 namespace terrascope::gpu {
 
+const std::map<std::string, TextureBackend>& texture_backend_names() {
+  static const std::map<std::string, TextureBackend> names{
+      {"cpu", TextureBackend::kCpu}, {"gl", TextureBackend::kGl}, {"auto", TextureBackend::kAuto}, {"off", TextureBackend::kOff}};
+  return names;
+}
+
 std::optional<TextureBackend> parse_texture_backend(std::string_view name) {
-  if (name == "cpu") return TextureBackend::kCpu;
-  if (name == "gl") return TextureBackend::kGl;
-  if (name == "auto") return TextureBackend::kAuto;
-  return std::nullopt;
+  const auto& names = texture_backend_names();
+  const auto it = names.find(std::string(name));
+  if (it == names.end()) return std::nullopt;
+  return it->second;
 }
 
 bool is_software_renderer(std::string_view renderer) {
@@ -21,6 +27,7 @@ bool is_software_renderer(std::string_view renderer) {
 
 std::function<std::unique_ptr<TexturePainter>()> texture_painter_factory(
     TextureBackend backend, std::function<void(const std::string&)> log) {
+  if (backend == TextureBackend::kOff) return {};
   return [backend, log = std::move(log)]() -> std::unique_ptr<TexturePainter> {
     if (backend == TextureBackend::kCpu) return std::make_unique<CpuTexturePainter>();
     if (backend == TextureBackend::kGl) return GlTexturePainter::create();

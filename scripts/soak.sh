@@ -4,6 +4,7 @@
 # drive. Prints the RSS series, its growth after minute 2 (the goal: < 64 MB) and the map's
 # size per km driven.
 #   scripts/soak.sh [SECONDS] [WORK_DIR]     (defaults: 1800, ./soak)
+# With SOAK_MAX_GROWTH_MB set it fails when the growth is that or more (ctest long.soak: 64).
 set -euo pipefail
 seconds=${1:-1800}
 work=${2:-soak}
@@ -18,7 +19,7 @@ rm -rf "$work" && mkdir -p "$work"
 "$cli" info "$work/long.terrain" --json "$work/info.json" | tee "$work/info.txt"
 "$cli" verify "$work/long.terrain"
 python3 - "$work" <<'PY'
-import json, sys
+import json, os, sys
 work = sys.argv[1]
 summary = json.load(open(f"{work}/out/summary.json"))
 info = json.load(open(f"{work}/info.json"))
@@ -28,4 +29,7 @@ growth = summary.get("rss_growth_after_2_min_mb")
 km = info["path_length_m"] / 1000
 print(f"RSS growth after minute 2: {growth:.1f} MB (goal < 64 MB)")
 print(f"map file {info['bytes']['file'] / 1e6:.1f} MB for {km:.2f} km: {info['bytes']['file'] / 1e6 / km:.1f} MB/km")
+limit = os.environ.get("SOAK_MAX_GROWTH_MB")
+if limit and growth >= float(limit):
+    sys.exit(f"RSS growth {growth:.1f} MB is not below {limit} MB")
 PY

@@ -25,6 +25,7 @@ add_executable(terrascope_core_tests
   unit/test_sim_world.cpp
   unit/test_sim_source.cpp
   unit/test_recording.cpp
+  unit/test_source_registry.cpp
   unit/test_outputs.cpp
   unit/test_exports.cpp
   unit/test_texture_exports.cpp
@@ -42,7 +43,7 @@ add_executable(terrascope_core_tests
   unit/test_velodyne_packet.cpp
   unit/test_velodyne_real_captures.cpp
 )
-target_link_libraries(terrascope_core_tests PRIVATE terrascope_core GTest::gtest_main opencv_imgcodecs
+target_link_libraries(terrascope_core_tests PRIVATE terrascope_core terrascope_sim GTest::gtest_main opencv_imgcodecs
   TinyGLTF::TinyGLTF SQLite::SQLite3 OpenSSL::Crypto)
 target_compile_definitions(terrascope_core_tests PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_core_tests)
@@ -69,7 +70,8 @@ if(TERRASCOPE_BUILD_UI)
   foreach(test SimulatorRecordingPlaysToTheEndAndScrubsBack KittiSamplePlaysToTheEndAndScrubsBack
                TheViewAnswersInputDuringPlaybackAt8x
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
-               TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop)
+               TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop
+               TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput)
     add_test(NAME gui.${test}
       COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
     set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"
@@ -102,6 +104,29 @@ add_test(NAME cli.map
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_map_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
 
+# The layer check (cmake/CheckLayers.cmake): on the real tree, and on fixture trees each with
+# deliberate violations it must report (tests/layers/).
+add_test(NAME layers.tree COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+function(terrascope_layer_case name count)
+  string(REPLACE ";" "|" expect "${ARGN}")
+  add_test(NAME layers.fixture_${name}
+    COMMAND ${CMAKE_COMMAND} -DCHECK=${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake
+            -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layers/${name} -DVIOLATIONS=${count} "-DEXPECT=${expect}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/expect.cmake)
+endfunction()
+terrascope_layer_case(upward 1 [[core/geometry/pose.hpp: includes "core/store/map_store.hpp": geometry may use only base]])
+terrascope_layer_case(gui_in_core 3
+  [[core/terrain/flag_map.cpp: includes <QWidget>: terrain must not use Qt, VTK or GL]]
+  [[core/terrain/flag_map.cpp: includes <vtkActor.h>: terrain must not use Qt, VTK or GL]]
+  [[core/terrain/flag_map.cpp: includes <GL/gl.h>: terrain must not use Qt, VTK or GL]])
+terrascope_layer_case(sim_outside 2
+  [[gpu/painter.cpp: includes "sim/world.hpp": only app/, ui/ and tests/ may use sim/]]
+  [[core/link/robot_link.cpp: includes "sim/sim_robot.hpp": only app/, ui/ and tests/ may use sim/]])
+terrascope_layer_case(sideways 2
+  [[core/export/terrain_exports.cpp: includes "core/store/map_store.hpp": export may use only terrain, sensors, geometry, base]]
+  [[core/export/CMakeLists.txt: names terrascope_store]])
+terrascope_layer_case(allowed 0)
+
 add_subdirectory(fuzz)
 
 if(TERRASCOPE_BUILD_BENCHMARKS)
@@ -110,11 +135,18 @@ endif()
 
 # The terrain store's crash safety: the CLI in a child process, killed with SIGKILL.
 add_executable(terrascope_store_tests unit/test_crash_safety.cpp unit/test_terrain_paging.cpp)
-target_link_libraries(terrascope_store_tests PRIVATE terrascope_core GTest::gtest_main)
+target_link_libraries(terrascope_store_tests PRIVATE terrascope_core terrascope_sim GTest::gtest_main)
 target_compile_definitions(terrascope_store_tests PRIVATE TERRASCOPE_CLI="$<TARGET_FILE:terrascope-cli>")
 add_dependencies(terrascope_store_tests terrascope-cli)
 terrascope_set_warnings(terrascope_store_tests)
 gtest_discover_tests(terrascope_store_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The long runs (label `long`), outside CI: `ctest --preset long` after the test command's build
+# (docs/measurements.md has their numbers). The 30-minute soak of the terrain store's flat memory:
+add_test(NAME long.soak
+  COMMAND ${CMAKE_COMMAND} -E env TERRASCOPE_CLI=$<TARGET_FILE:terrascope-cli> TEXTURE=cpu SOAK_MAX_GROWTH_MB=64
+          ${PROJECT_SOURCE_DIR}/scripts/soak.sh 1800 ${CMAKE_CURRENT_BINARY_DIR}/long_soak)
+set_tests_properties(long.soak PROPERTIES LABELS long TIMEOUT 5400)
 
 # The Debian package (cpack, dpkg-deb).
 if(TERRASCOPE_BUILD_UI)

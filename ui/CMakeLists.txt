@@ -1,5 +1,5 @@
 set(CMAKE_AUTOMOC ON)
-# An explicit component list: a bare find_package(VTK) pulls in VTK's Qt5 module (TOOLCHAIN.md).
+# An explicit component list: a bare find_package(VTK) pulls in VTK's Qt5 module (docs/toolchain.md).
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel CommonExecutionModel FiltersSources
   RenderingCore RenderingOpenGL2 InteractionStyle RenderingFreeType RenderingUI)
 find_package(Qt6 6.2 REQUIRED COMPONENTS Charts)
@@ -15,7 +15,7 @@ add_library(terrascope_ui
   link_panel.cpp link_panel.hpp
   robot_connection.cpp robot_connection.hpp)
 add_library(terrascope::ui ALIAS terrascope_ui)
-target_link_libraries(terrascope_ui PUBLIC terrascope_core terrascope_gpu Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Charts
+target_link_libraries(terrascope_ui PUBLIC terrascope_core terrascope_sim terrascope_gpu Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Charts
   ${VTK_LIBRARIES})
 vtk_module_autoinit(TARGETS terrascope_ui MODULES ${VTK_LIBRARIES})
 terrascope_set_warnings(terrascope_ui)

@@ -7,7 +7,7 @@
 #include <QImage>
 #include <QWidget>
 
-#include "core/sensor_batch.hpp"
+#include "core/sensors/sensor_batch.hpp"
 
 class QLabel;
 class QHBoxLayout;

@@ -11,7 +11,7 @@
 #include <QTimer>
 #include <QVBoxLayout>
 
-#include "core/link_recording.hpp"
+#include "core/link/link_recording.hpp"
 #include "ui/robot_connection.hpp"
 
 namespace terrascope::ui {

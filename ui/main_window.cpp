@@ -33,15 +33,13 @@
 #include <vtkCellPicker.h>
 #include <vtkRenderer.h>
 
-#include "core/link_recording.hpp"
-#include "core/live_source.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/map_store.hpp"
-#include "core/terrain_exports.hpp"
-#include "core/velodyne_pcap_source.hpp"
-#include "core/process_memory.hpp"
-#include "core/sim/drives.hpp"
-#include "core/sim/sim_source.hpp"
+#include "core/link/live_source.hpp"
+#include "core/store/map_store.hpp"
+#include "core/pipeline/map_export.hpp"
+#include "core/pipeline/source_registry.hpp"
+#include "core/base/process_memory.hpp"
+#include "sim/drives.hpp"
+#include "sim/sim_source.hpp"
 #include "ui/camera_panel.hpp"
 #include "ui/stats_panel.hpp"
 #include "ui/telemetry_panel.hpp"
@@ -378,7 +376,7 @@ bool MainWindow::connect_robot(const RobotConnectionOptions& options) {
     }
     return std::make_unique<LiveSource>(link, LiveSourceOptions{});
   };
-  SessionOptions so{.texture = "auto", .autoplay = true, .speed = 1.0, .live = true};
+  SessionOptions so{.texture = gpu::TextureBackend::kAuto, .autoplay = true, .speed = 1.0, .live = true};
   connection_ = std::move(c);
   link_panel_->set_connection(connection_.get());
   link_dock_->raise();
@@ -425,57 +423,31 @@ std::filesystem::path MainWindow::session_map_path(const QString& name) const {
 }
 
 bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
-  const QFileInfo fi(path);
-  if (!fi.exists()) {
-    report_error(tr("Open log"), tr("%1 does not exist.").arg(path));
+  // A quick look before the old session goes (core/pipeline/source_registry.hpp, as the CLI
+  // decides): the source checks the rest on the pipeline thread, and what was open stays when
+  // it fails there.
+  const std::filesystem::path input = path.toStdString();
+  InputKind kind{};
+  try {
+    kind = identify_input(input);
+  } catch (const InputError& e) {
+    report_error(tr("Open log"), QString::fromStdString(e.what()));
     return false;
   }
-  if (fi.isFile()) {
-    const QString suffix = fi.suffix().toLower();
-    if (suffix == QStringLiteral("terrain")) return open_map(path);
-    if (suffix == QStringLiteral("pcap") || suffix == QStringLiteral("pcapng")) {
-      // Indexed on the pipeline thread; a file that is no capture fails there, and what was
-      // open stays.
-      const std::filesystem::path capture = path.toStdString();
-      SourceFactory open = [capture](const SourceProgress& progress) {
-        PcapSourceOptions pcap_options;
-        pcap_options.on_index_progress = progress;
-        return std::make_unique<VelodynePcapSource>(capture, pcap_options);
-      };
-      SessionOptions so{.texture = "off", .autoplay = options.autoplay, .speed = options.speed};
-      adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so),
-            tr("Playback: %1 (Velodyne capture)").arg(fi.fileName()), fi.absoluteFilePath());
-      return true;
-    }
-    report_error(tr("Open log"), tr("%1: not a log Terrascope plays (a KITTI raw drive folder, a simulator recording, "
-                                    "a robot link recording, a Velodyne .pcap or a .terrain map).")
-                                     .arg(path));
-    return false;
-  }
-  // A quick look before the old session goes: the reader checks the rest on its thread.
-  const QDir dir(path);
-  if (is_link_recording(path.toStdString())) {
-    const std::filesystem::path folder = path.toStdString();
-    SourceFactory open = [folder](const SourceProgress&) { return std::make_unique<LinkRecordingSource>(folder); };
-    SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
-    adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so),
-          tr("Playback: %1 (robot link recording)").arg(fi.fileName()), fi.absoluteFilePath());
-    return true;
-  }
-  if (!dir.exists(QStringLiteral("velodyne_points")) && !dir.exists(QStringLiteral("oxts"))) {
-    report_error(tr("Open log"), tr("%1 is not a log: a KITTI raw drive folder (or a simulator recording) has "
-                                    "velodyne_points/ and oxts/.")
-                                     .arg(path));
-    return false;
-  }
-  const std::filesystem::path drive = path.toStdString();
-  SourceFactory open = [drive](const SourceProgress&) {
-    return std::make_unique<KittiRawReader>(drive, KittiReaderOptions{});
+  if (kind == InputKind::kMap) return open_map(path);
+  const InputKindInfo& info = input_kind_info(kind);
+  SourceFactory open = [kind, input](const SourceProgress& progress) {
+    return terrascope::open_log(kind, input, SourceOptions{.on_progress = progress});
   };
-  SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
-  const std::filesystem::path map = session_map_path(fi.fileName());
-  adopt(std::make_unique<PlaybackSession>(open, open, map, so), tr("Playback: %1").arg(fi.fileName()),
-        fi.absoluteFilePath());
+  SessionOptions so{.texture = info.cameras ? options.texture : gpu::TextureBackend::kOff, .autoplay = options.autoplay,
+                    .speed = options.speed};
+  const QFileInfo fi(path);
+  const QString title = kind == InputKind::kKittiRaw
+                            ? tr("Playback: %1").arg(fi.fileName())
+                            : tr("Playback: %1 (%2)").arg(fi.fileName(), QString::fromUtf8(info.name.data(),
+                                                                                       static_cast<qsizetype>(info.name.size())));
+  adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(fi.fileName()), so), title,
+        fi.absoluteFilePath(), kind);
   return true;
 }
 
@@ -485,7 +457,7 @@ bool MainWindow::open_map(const QString& path) {
     return false;
   }
   adopt(std::make_unique<PlaybackSession>(std::filesystem::path(path.toStdString())),
-        tr("Map (view only): %1").arg(QFileInfo(path).fileName()), QFileInfo(path).absoluteFilePath());
+        tr("Map (view only): %1").arg(QFileInfo(path).fileName()), QFileInfo(path).absoluteFilePath(), InputKind::kMap);
   return true;
 }
 
@@ -499,20 +471,22 @@ void MainWindow::open_simulator(double seconds, const OpenOptions& options) {
         tr("Simulated robot (playback)"), QString());
 }
 
-void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent) {
+void MainWindow::adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent,
+                       std::optional<InputKind> kind) {
   // The new session replaces the old one only once it has opened: a log that fails to open
   // leaves what was open intact.
   PlaybackSession* s = session.release();
   s->setParent(this);
   // Indexing a long log takes a while on the session's thread: say so meanwhile.
   statusBar()->showMessage(tr("Opening %1…").arg(mode));
-  connect(s, &PlaybackSession::opened, this, [this, s, mode, recent] {
+  connect(s, &PlaybackSession::opened, this, [this, s, mode, recent, kind] {
     session_.reset(s);
     s->setParent(nullptr);
     if (!temp_map_.empty() && temp_map_ != s->map_path()) remove_map_files(temp_map_);
     temp_map_ = s->info().view_only ? std::filesystem::path() : s->map_path();
     statusBar()->clearMessage();
     mode_ = mode;
+    input_kind_ = kind;
     if (!recent.isEmpty()) add_recent(recent);
     on_opened();
   });
@@ -579,12 +553,12 @@ void MainWindow::on_updates() {
   std::vector<LiveUpdate> live = session_->take_live();
   for (LiveUpdate& u : live) {
     for (const BatchReport& r : u.folded) {  // live batches folded into this update
-      rejected_ += r.rejected ? 1U : 0U;
+      rejected_ += r.registration.rejected ? 1U : 0U;
       stats_->add(r, seconds_between(session_->info().begin_ns, r.stamp_ns), 0);
       recent_batches_ms_.push_back(wall_.elapsed());
     }
-    rejected_ += u.report.rejected ? 1U : 0U;
-    live_dropped_ = std::max(live_dropped_, u.report.batches_dropped);
+    rejected_ += u.report.registration.rejected ? 1U : 0U;
+    live_dropped_ = std::max(live_dropped_, u.report.source.batches_dropped);
     if (u.report.delta) {
       stats_->add(u.report, seconds_between(session_->info().begin_ns, u.report.stamp_ns), image_bytes(u.report.delta->images));
     }
@@ -876,26 +850,12 @@ void MainWindow::export_to(const QString& dir) {
     QString error, summary;
     try {
       const MapStore store(map, mode);
-      std::optional<BatchPose> pose;
-      for (const BatchPose& p : store.trajectory()) {
-        if (p.index == batch) pose = p;
-      }
-      if (!pose) throw StoreError(map.string() + ": no batch " + std::to_string(batch));
-      GroundMeshConfig mesh;
-      if (const auto cell = store.meta("cell_size_m")) mesh.cell_size_m = std::stod(*cell);
-      const std::vector<NodeKey> keys = store.node_keys();
-      const TerrainState state = terrain_after(store, keys, *pose, mesh);
-      std::filesystem::create_directories(out);
-      TerrainExport e;
-      e.nonground.emplace_back(state.nonground);
-      e.mdb = &state.mdb;
-      e.tdb = state.tdb.size() > 0 ? &state.tdb : nullptr;
-      write_terrain_exports(out, e);
+      const MapExportCounts n = terrascope::export_map(store, MapMoment{.batch = batch}, out);
       summary = tr("Exported %1 voxels (%2 ground), %3 nodes, %4 textures to %5")
-                    .arg(state.nonground.size() + state.ground_voxels)
-                    .arg(state.ground_voxels)
-                    .arg(state.mdb.nodes().size())
-                    .arg(state.tdb.size())
+                    .arg(n.voxels)
+                    .arg(n.ground_voxels)
+                    .arg(n.nodes)
+                    .arg(n.textures)
                     .arg(QString::fromStdString(out.string()));
     } catch (const std::exception& ex) {
       error = QString::fromStdString(ex.what());

@@ -1,5 +1,5 @@
 #pragma once
-// The operator's main window (ARCHITECTURE.md §7): the terrain view in the centre; camera,
+// The operator's main window (docs/architecture.md §7): the terrain view in the centre; camera,
 // telemetry and statistics docks; the transport bar (play/pause, step, speed, the timeline the
 // operator drags backward and forward); menus, toolbar and a status bar with the mode, render
 // rate, the pipeline's real-time factor, dropped batches and memory. Layout, recent files and
@@ -17,6 +17,7 @@
 #include <QMainWindow>
 #include <QStringList>
 
+#include "core/pipeline/source_registry.hpp"
 #include "ui/link_panel.hpp"
 #include "ui/playback_session.hpp"
 #include "ui/robot_connection.hpp"
@@ -40,7 +41,7 @@ class CameraPanel;
 class StatsPanel;
 
 struct OpenOptions {
-  std::string texture = "auto";
+  gpu::TextureBackend texture = gpu::TextureBackend::kAuto;
   double speed = 1.0;
   bool autoplay = true;
 };
@@ -74,6 +75,9 @@ class MainWindow : public QMainWindow {
   std::int64_t shown_time_ns() const { return shown_time_ns_; }
   bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
   QString last_error() const { return last_error_; }
+  // What the open session plays, as core/pipeline/source_registry.hpp named it (none: the
+  // simulator or the robot link).
+  std::optional<InputKind> input_kind() const { return input_kind_; }
   void seek_seconds(double t_s);  // into the log
   void set_measuring(bool on);     // Tools > Measure distance
   // Play / pause (Space). From a scrubbed past time (or in a map file) playback goes on from
@@ -107,7 +111,9 @@ class MainWindow : public QMainWindow {
   void build_menus();
   void build_transport();
   void build_docks();
-  void adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent);
+  // `kind`: what the source registry said the opened path is (none for the simulator and live).
+  void adopt(std::unique_ptr<PlaybackSession> session, const QString& mode, const QString& recent,
+             std::optional<InputKind> kind = std::nullopt);
   void on_opened();
   void on_updates();
   void on_finished();
@@ -163,6 +169,7 @@ class MainWindow : public QMainWindow {
   std::size_t live_dropped_ = 0;  // batches the live pipeline dropped so far
   QString last_error_;
   QString mode_;
+  std::optional<InputKind> input_kind_;
   bool slider_dragging_ = false;
   bool rebasing_ = false;  // returning from the past: live deltas wait for the newest state
   std::vector<LiveUpdate> held_;  // …here

@@ -5,7 +5,8 @@
 
 #include <QMetaObject>
 
-#include "core/map_store.hpp"
+#include "core/store/map_grid.hpp"
+#include "core/store/map_store.hpp"
 #include "gpu/texture_backend.hpp"
 
 namespace terrascope::ui {
@@ -149,13 +150,11 @@ void PlaybackSession::run_pipeline() {
     PipelineConfig config;
     config.deltas = true;
     config.mode = info_.live ? SourceMode::kLive : SourceMode::kLog;
-    if (info_.live) config.queue_capacity = 20;  // 2 s of batches absorb a passing lag (as `live`)
-    config.terrain.color = options_.texture != "off" || info_.has_images;
-    if (options_.texture != "off" && info_.has_images) {
-      if (const auto backend = gpu::parse_texture_backend(options_.texture)) {
-        config.make_painter =
-            gpu::texture_painter_factory(*backend, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
-      }
+    const bool painting = options_.texture != gpu::TextureBackend::kOff;
+    config.terrain.color = painting || info_.has_images;
+    if (painting && info_.has_images) {
+      config.make_painter = gpu::texture_painter_factory(
+          options_.texture, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
     }
     remove_map_files(map_path_);
     StoreConfig store;
@@ -180,7 +179,7 @@ void PlaybackSession::run_pipeline() {
         pipeline_->stop();
         return;
       }
-      voxels_total_ += r.counters.new_voxels;
+      voxels_total_ += r.registration.counters.new_voxels;
       durable_any_.store(true);
       processed_ns_.store(r.stamp_ns);
       {
@@ -283,7 +282,7 @@ PastView PlaybackSession::query(MapStore& store, BatchSource* second, std::int64
   const std::optional<BatchPose> batch = store.batch_at(at_ns);
   if (!batch) return view;
   const std::vector<NodeKey> keys = store.node_keys();
-  auto state = std::make_shared<TerrainState>(terrain_after(store, keys, *batch));
+  auto state = std::make_shared<TerrainState>(terrain_after(store, keys, *batch, stored_mesh_config(store)));
   view.map_batch = batch->index;
   view.voxels_total = state->nonground.size() + state->ground_voxels;
   for (const BatchPose& p : store.trajectory()) {

@@ -1,5 +1,5 @@
 #pragma once
-// One open log or map in the operator application (ARCHITECTURE.md §7–8). A log plays through
+// One open log or map in the operator application (docs/architecture.md §7–8). A log plays through
 // the same TerrainPipeline as `terrascope-cli build`, writing a map file as it goes; a map file
 // opens for viewing only. Nothing here blocks the UI thread:
 //   - the pipeline thread opens the source (indexing a long log), runs the pipeline and paces
@@ -24,10 +24,11 @@
 #include <QObject>
 #include <QString>
 
-#include "core/batch_source.hpp"
-#include "core/playback_pacer.hpp"
-#include "core/terrain_at_time.hpp"
-#include "core/terrain_pipeline.hpp"
+#include "core/sensors/batch_source.hpp"
+#include "core/pipeline/playback_pacer.hpp"
+#include "core/store/terrain_at_time.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "gpu/texture_backend.hpp"
 
 namespace terrascope::ui {
 
@@ -36,7 +37,7 @@ using SourceProgress = std::function<void(double)>;
 using SourceFactory = std::function<std::unique_ptr<BatchSource>(const SourceProgress& progress)>;
 
 struct SessionOptions {
-  std::string texture = "auto";  // cpu | gl | auto | off
+  gpu::TextureBackend texture = gpu::TextureBackend::kAuto;
   bool autoplay = true;
   double speed = 1.0;
   // A live source (the robot link): no pacing (batches come as they are received), the pipeline

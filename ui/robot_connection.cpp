@@ -1,6 +1,6 @@
 #include "ui/robot_connection.hpp"
 
-#include "core/error.hpp"
+#include "core/base/error.hpp"
 
 namespace terrascope::ui {
 

@@ -1,5 +1,5 @@
 #pragma once
-// A live session's link to its robot (ARCHITECTURE.md §7): the RobotLink that receives, the
+// A live session's link to its robot (docs/architecture.md §7): the RobotLink that receives, the
 // CommandSender that drives (when there is a key), and — for the embedded default — the
 // simulated robot itself, serving on loopback from its own thread. No Qt: the main window and
 // the link panel hold it.
@@ -11,9 +11,9 @@
 #include <string>
 #include <thread>
 
-#include "core/command_sender.hpp"
-#include "core/robot_link.hpp"
-#include "core/sim/sim_robot.hpp"
+#include "core/link/command_sender.hpp"
+#include "core/link/robot_link.hpp"
+#include "sim/sim_robot.hpp"
 
 namespace terrascope::ui {
 

@@ -70,17 +70,17 @@ void StatsPanel::clear() {
 
 void StatsPanel::add(const BatchReport& r, double t_s, std::size_t image_bytes) {
   x_max_ = std::max(x_max_, t_s);
-  const auto voxels = static_cast<double>(r.counters.new_voxels);
-  points_total_ += static_cast<double>(r.points_sensed);
+  const auto voxels = static_cast<double>(r.registration.counters.new_voxels);
+  points_total_ += static_cast<double>(r.registration.points_sensed);
   voxels_total_ += voxels;
   image_mb_ += static_cast<double>(image_bytes) / 1e6;
-  append(per_batch_, 0, t_s, static_cast<double>(r.points_sensed));
+  append(per_batch_, 0, t_s, static_cast<double>(r.registration.points_sensed));
   append(per_batch_, 1, t_s, voxels);
   append(totals_, 0, t_s, points_total_ / 1e6);
   append(totals_, 1, t_s, voxels_total_ / 1e6);
   const double terrain_ms = r.terrain.segmentation_ms + r.terrain.color_ms + r.terrain.pdb_ms + r.terrain.mdb_ms +
                             r.terrain.color_mesh_ms + r.terrain.occlusion_ms + r.terrain.visibility_ms;
-  append(stages_, 0, t_s, r.registration_ms);
+  append(stages_, 0, t_s, r.registration.elapsed_ms);
   append(stages_, 1, t_s, terrain_ms);
   append(stages_, 2, t_s, r.texture.paint_ms);
   append(stages_, 3, t_s, r.store.write_ms);

@@ -7,7 +7,7 @@
 
 #include <QWidget>
 
-#include "core/terrain_pipeline.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
 
 class QChart;
 class QLineSeries;

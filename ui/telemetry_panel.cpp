@@ -97,17 +97,17 @@ void TelemetryPanel::show_pose(const Eigen::Isometry3d& T) {
 void TelemetryPanel::show_report(const BatchReport& r, double batch_rate_hz) {
   set(QStringLiteral("Batch"), QStringLiteral("%1: %2 points, %3 new voxels")
                                    .arg(r.index)
-                                   .arg(r.points_sensed)
-                                   .arg(static_cast<qulonglong>(r.counters.new_voxels)));
+                                   .arg(r.registration.points_sensed)
+                                   .arg(static_cast<qulonglong>(r.registration.counters.new_voxels)));
   set(QStringLiteral("Batch rate"), QStringLiteral("%1 Hz").arg(batch_rate_hz, 0, 'f', 1));
-  set(QStringLiteral("Packets"), r.packets == 0 ? tr("not from packets")
-                                                : QStringLiteral("%1 in the batch, %2 /s").arg(r.packets).arg(
-                                                      static_cast<double>(r.packets) * batch_rate_hz, 0, 'f', 0));
+  set(QStringLiteral("Packets"), r.source.packets == 0 ? tr("not from packets")
+                                                : QStringLiteral("%1 in the batch, %2 /s").arg(r.source.packets).arg(
+                                                      static_cast<double>(r.source.packets) * batch_rate_hz, 0, 'f', 0));
   const double terrain_ms = r.terrain.segmentation_ms + r.terrain.color_ms + r.terrain.pdb_ms + r.terrain.mdb_ms +
                             r.terrain.color_mesh_ms + r.terrain.occlusion_ms + r.terrain.visibility_ms;
   set(QStringLiteral("Stages"), QStringLiteral("read %1, reg %2, terrain %3 ms")
-                                    .arg(r.read_ms, 0, 'f', 1)
-                                    .arg(r.registration_ms, 0, 'f', 1)
+                                    .arg(r.source.read_ms, 0, 'f', 1)
+                                    .arg(r.registration.elapsed_ms, 0, 'f', 1)
                                     .arg(terrain_ms, 0, 'f', 1));
   set(QStringLiteral("Texture"), QStringLiteral("%1 jobs, %2 ms, %3 textures")
                                      .arg(r.texture.jobs)

@@ -9,8 +9,8 @@
 #include <QString>
 #include <QWidget>
 
-#include "core/nav_sample.hpp"
-#include "core/terrain_pipeline.hpp"
+#include "core/geometry/nav_sample.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
 
 class QLabel;
 class QFormLayout;

@@ -20,8 +20,8 @@
 #include <vtkTexture.h>
 #include <vtkUnsignedCharArray.h>
 
-#include "core/export_colors.hpp"  // uncolored voxels
-#include "core/node_texture.hpp"
+#include "core/export/export_colors.hpp"  // uncolored voxels
+#include "core/terrain/node_texture.hpp"
 
 namespace terrascope::ui {
 namespace {

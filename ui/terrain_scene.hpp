@@ -1,5 +1,5 @@
 #pragma once
-// What the terrain view draws (ARCHITECTURE.md §7–8), as VTK actors on the GUI thread: one
+// What the terrain view draws (docs/architecture.md §7–8), as VTK actors on the GUI thread: one
 // textured mesh per MDB node (TDB texture, color mesh, height or class colours), the PDB voxels
 // as coloured points in fixed-size chunks (a batch re-uploads only the chunk it grew), the
 // robot, its trajectory and its camera frusta. apply() takes one batch's delta; show() replaces
@@ -15,10 +15,10 @@
 #include <Eigen/Geometry>
 #include <vtkSmartPointer.h>
 
-#include "core/calibration.hpp"
-#include "core/node_key.hpp"
-#include "core/terrain_at_time.hpp"
-#include "core/terrain_delta.hpp"
+#include "core/geometry/calibration.hpp"
+#include "core/geometry/node_key.hpp"
+#include "core/store/terrain_at_time.hpp"
+#include "core/terrain/terrain_delta.hpp"
 
 class vtkActor;
 class vtkPolyData;

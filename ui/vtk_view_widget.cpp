@@ -72,7 +72,7 @@ VtkViewWidget::~VtkViewWidget() {
 
 // VTK asks for its context: make the widget's context current on its surface only when it is
 // not already. QOpenGLWidget::makeCurrent() would rebind Qt's framebuffer behind VTK's state
-// cache and leave the view blank (TOOLCHAIN.md).
+// cache and leave the view blank (docs/toolchain.md).
 void VtkViewWidget::on_make_current(vtkObject*, unsigned long event, void* client, void* call) {
   auto* self = static_cast<VtkViewWidget*>(client);
   QOpenGLContext* ctx = self->context();

@@ -1,5 +1,5 @@
 #pragma once
-// A VTK render window inside a Qt6 QOpenGLWidget (TOOLCHAIN.md, "VTK inside a Qt6 window").
+// A VTK render window inside a Qt6 QOpenGLWidget (docs/toolchain.md, "VTK inside a Qt6 window").
 // Debian's QVTKOpenGLNativeWidget is built for Qt5, so this drives a
 // vtkGenericOpenGLRenderWindow from the widget's own context, the way that widget does:
 // VTK renders into its own framebuffer, which paintGL blits into the widget's. Mouse and

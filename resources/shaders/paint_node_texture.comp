@@ -1,5 +1,5 @@
 #version 430
-// The GL twin of the CPU texture painter (core/texture_painter_cpu.cpp): core/texture_job.hpp
+// The GL twin of the CPU texture painter (core/terrain/texture_painter_cpu.cpp): core/terrain/texture_job.hpp
 // states the mapping, one invocation per texel of the 512 × 512 node texture. Every float
 // expression that decides a texel (its height and normal, the projection, the quality, the
 // color) is `precise` and written in the CPU's order, so the compiler neither fuses it into
@@ -36,7 +36,7 @@ int grid_index(int ix, int iy) { return (iy + 1) * kGridSide + ix + 1; }
 
 uint image_byte(uint offset) { return (image_words[offset >> 2] >> ((offset & 3u) * 8u)) & 0xFFu; }
 
-// core/texture_job.hpp: texel_view_quality.
+// core/terrain/texture_job.hpp: texel_view_quality.
 uint texel_view_quality(float distance_m, float radius_fraction, float cosine) {
   precise float proximity = 1.0 / (1.0 + max(distance_m, 0.0) / 10.0);
   precise float r = clamp(radius_fraction, 0.0, 1.0);
@@ -46,7 +46,7 @@ uint texel_view_quality(float distance_m, float radius_fraction, float cosine) {
   return uint(clamp(q, 1.0, 255.0));
 }
 
-// core/texture_painter_cpu.cpp: texel_surface.
+// core/terrain/texture_painter_cpu.cpp: texel_surface.
 bool texel_surface(ivec2 t, out vec3 p, out vec3 n, out ivec3 vertices) {
   const float fx = (float(t.x) + 0.5) / 4.0 - 0.5;  // exact: quarters
   const float fy = (float(t.y) + 0.5) / 4.0 - 0.5;

@@ -7,7 +7,7 @@ find_package(octomap REQUIRED)
 add_executable(terrascope_bench_registration bench_registration.cpp kitti_bench_data.cpp)
 target_include_directories(terrascope_bench_registration PRIVATE ${PCL_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(terrascope_bench_registration PRIVATE
-  terrascope_core benchmark::benchmark pcl_common pcl_octree pcl_filters ${OCTOMAP_LIBRARIES})
+  terrascope_core terrascope_sim benchmark::benchmark pcl_common pcl_octree pcl_filters ${OCTOMAP_LIBRARIES})
 target_compile_definitions(terrascope_bench_registration PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_bench_registration)
 # PCL and OctoMap headers are not warning-clean under our flags.
@@ -22,13 +22,13 @@ add_test(NAME bench.registration_smoke
 set_tests_properties(bench.registration_smoke PROPERTIES PASS_REGULAR_EXPRESSION "ours/real_time")
 
 add_executable(terrascope_bench_sim bench_sim.cpp)
-target_link_libraries(terrascope_bench_sim PRIVATE terrascope_core benchmark::benchmark)
+target_link_libraries(terrascope_bench_sim PRIVATE terrascope_core terrascope_sim benchmark::benchmark)
 terrascope_set_warnings(terrascope_bench_sim)
 add_test(NAME bench.sim_smoke COMMAND terrascope_bench_sim --benchmark_filter=lidar_rays --benchmark_min_time=0.01)
 set_tests_properties(bench.sim_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lidar_rays")
 
 add_executable(terrascope_bench_terrain bench_terrain.cpp kitti_bench_data.cpp bench_main.cpp)
-target_link_libraries(terrascope_bench_terrain PRIVATE terrascope_core benchmark::benchmark)
+target_link_libraries(terrascope_bench_terrain PRIVATE terrascope_core terrascope_sim benchmark::benchmark)
 target_compile_definitions(terrascope_bench_terrain PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
 terrascope_set_warnings(terrascope_bench_terrain)
 add_test(NAME bench.terrain_smoke COMMAND terrascope_bench_terrain --benchmark_filter=sim/paper --benchmark_min_time=0.01)
@@ -42,7 +42,7 @@ set_tests_properties(bench.texture_smoke PROPERTIES PASS_REGULAR_EXPRESSION "tex
   FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
 
 add_executable(terrascope_bench_store bench_store.cpp bench_main.cpp)
-target_link_libraries(terrascope_bench_store PRIVATE terrascope_core benchmark::benchmark)
+target_link_libraries(terrascope_bench_store PRIVATE terrascope_core terrascope_sim benchmark::benchmark)
 terrascope_set_warnings(terrascope_bench_store)
 add_test(NAME bench.store_smoke COMMAND terrascope_bench_store --benchmark_min_time=0.01)
 set_tests_properties(bench.store_smoke PROPERTIES PASS_REGULAR_EXPRESSION "store/terrain_at_t_3x3"
@@ -61,7 +61,7 @@ if(TERRASCOPE_BUILD_UI)
 endif()
 
 add_executable(terrascope_bench_link bench_link.cpp)
-target_link_libraries(terrascope_bench_link PRIVATE terrascope_core benchmark::benchmark)
+target_link_libraries(terrascope_bench_link PRIVATE terrascope_core terrascope_sim benchmark::benchmark)
 terrascope_set_warnings(terrascope_bench_link)
 add_test(NAME bench.link_smoke COMMAND terrascope_bench_link --benchmark_filter=times/10 --benchmark_min_time=0.01)
 set_tests_properties(bench.link_smoke PROPERTIES PASS_REGULAR_EXPRESSION "link/receive_hdl32e_times/10")

@@ -8,9 +8,9 @@
 #include <chrono>
 #include <thread>
 
-#include "core/robot_link.hpp"
-#include "core/sim/sim_source.hpp"
-#include "core/udp_socket.hpp"
+#include "core/link/robot_link.hpp"
+#include "sim/sim_source.hpp"
+#include "core/link/udp_socket.hpp"
 
 namespace {
 

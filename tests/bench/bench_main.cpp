@@ -3,7 +3,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/allocator_tuning.hpp"
+#include "core/base/allocator_tuning.hpp"
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();

@@ -1,5 +1,5 @@
 // Registration throughput on the KITTI sample: our transform + flag map against the peers the
-// paper discusses, all in this binary on the same points (STYLE.md §16).
+// paper discusses, all in this binary on the same points (docs/style.md §16).
 //
 //   ours            Eq. 1 + Eq. 2, sweep by sweep, the flag map allocated once and reused
 //   ours_cold       the same with a freshly allocated flag map each run (page faults included)
@@ -23,7 +23,7 @@
 #include <pcl/octree/octree_search.h>
 #include <pcl/point_types.h>
 
-#include "core/flag_map.hpp"
+#include "core/terrain/flag_map.hpp"
 #include "kitti_bench_data.hpp"
 
 namespace terrascope::bench {

@@ -21,9 +21,9 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 
-#include "core/ground_mesh.hpp"
-#include "core/node_texture.hpp"
-#include "core/terrain_delta.hpp"
+#include "core/terrain/ground_mesh.hpp"
+#include "core/terrain/node_texture.hpp"
+#include "core/terrain/terrain_delta.hpp"
 #include "ui/terrain_scene.hpp"
 
 namespace terrascope {

@@ -5,10 +5,10 @@
 
 #include <memory>
 
-#include "core/sim/sim_camera.hpp"
-#include "core/sim/sim_lidar.hpp"
-#include "core/sim/sim_rig.hpp"
-#include "core/sim/sim_source.hpp"
+#include "sim/sim_camera.hpp"
+#include "sim/sim_lidar.hpp"
+#include "sim/sim_rig.hpp"
+#include "sim/sim_source.hpp"
 
 namespace terrascope::sim {
 namespace {

@@ -11,12 +11,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/map_store.hpp"
-#include "core/sim/drives.hpp"
-#include "core/store_codec.hpp"
-#include "core/terrain_at_time.hpp"
-#include "core/terrain_pipeline.hpp"
-#include "core/texture_painter_cpu.hpp"
+#include "core/store/map_store.hpp"
+#include "sim/drives.hpp"
+#include "core/store/store_codec.hpp"
+#include "core/store/terrain_at_time.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 
 namespace terrascope {
 namespace {

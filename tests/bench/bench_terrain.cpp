@@ -11,12 +11,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/allocator_tuning.hpp"
-#include "core/build_summary.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/registration.hpp"
-#include "core/sim/drives.hpp"
-#include "core/terrain_builder.hpp"
+#include "core/base/allocator_tuning.hpp"
+#include "core/pipeline/build_summary.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/terrain/registration.hpp"
+#include "sim/drives.hpp"
+#include "core/terrain/terrain_builder.hpp"
 #include "kitti_bench_data.hpp"
 
 namespace terrascope::bench {

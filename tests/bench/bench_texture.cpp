@@ -1,4 +1,4 @@
-// Node-texture painting per job (ARCHITECTURE.md §5): the CPU reference on all hardware threads
+// Node-texture painting per job (docs/architecture.md §5): the CPU reference on all hardware threads
 // against the GLSL compute painter (on Mesa's llvmpipe where there is no GPU). The job is
 // realistic for a car: a flat-ish node 5–18 m in front of a camera 1.7 m up, with one 659 × 493
 // image, or three (the same camera 1.5 m apart along the drive). Each iteration paints a fresh
@@ -14,8 +14,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/allocator_tuning.hpp"
-#include "core/texture_painter_cpu.hpp"
+#include "core/base/allocator_tuning.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 #include "gpu/gl_texture_painter.hpp"
 #include "tests/support/texture_scene.hpp"
 

@@ -3,8 +3,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "core/kitti_raw_reader.hpp"
-#include "core/registration.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/terrain/registration.hpp"
 
 namespace terrascope::bench {
 

@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "core/sensor_batch.hpp"
+#include "core/sensors/sensor_batch.hpp"
 
 namespace terrascope::bench {
 

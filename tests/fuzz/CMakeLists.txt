@@ -1,8 +1,9 @@
-# Fuzz targets for every parser (STYLE.md §9). With TERRASCOPE_BUILD_FUZZERS and clang they
+# Fuzz targets for every parser (docs/style.md §9). With TERRASCOPE_BUILD_FUZZERS and clang they
 # link libFuzzer (cmake --preset fuzz); otherwise they are linked with a replay driver and the
 # test suite runs each on its seed corpus and then on 20,000 mutations of it (a brief,
 # seeded fuzzing run: see replay_main.cpp).
 set(TERRASCOPE_FUZZ_MUTATIONS 20000 CACHE STRING "Mutated inputs per fuzz target in the test suite")
+set(TERRASCOPE_FUZZ_LONG_MUTATIONS 2000000 CACHE STRING "Mutated inputs per fuzz target in the long runs (label long)")
 foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap nav_datagram robot_stream drive_command)
   if(TERRASCOPE_BUILD_FUZZERS)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
@@ -22,6 +23,16 @@ foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap
     add_test(NAME fuzz.${target}.corpus
       COMMAND fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} --mutations ${TERRASCOPE_FUZZ_MUTATIONS})
   endif()
+  # Longer runs, outside CI (ctest --preset long): libFuzzer for 10 minutes a target, or the
+  # replay driver a hundred times longer than in the suite.
+  if(TERRASCOPE_BUILD_FUZZERS)
+    add_test(NAME long.fuzz.${target}
+      COMMAND fuzz_${target} -max_total_time=600 -rss_limit_mb=4096 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+  else()
+    add_test(NAME long.fuzz.${target}
+      COMMAND fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} --mutations ${TERRASCOPE_FUZZ_LONG_MUTATIONS})
+  endif()
+  set_tests_properties(long.fuzz.${target} PROPERTIES LABELS long)
 endforeach()
 
 # Writes the seed corpora of fuzz_velodyne_packet and fuzz_pcap with our own encoder and pcap

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <span>
 
-#include "core/drive_command.hpp"
+#include "core/link/drive_command.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::vector<std::uint8_t> key = {'f', 'u', 'z', 'z', '-', 'k', 'e', 'y'};

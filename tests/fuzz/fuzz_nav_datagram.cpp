@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <span>
 
-#include "core/live_batch_assembler.hpp"
-#include "core/nav_datagram.hpp"
+#include "core/link/live_batch_assembler.hpp"
+#include "core/link/nav_datagram.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto bytes = std::as_bytes(std::span(data, size));

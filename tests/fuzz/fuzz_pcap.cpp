@@ -5,10 +5,10 @@
 #include <span>
 #include <vector>
 
-#include "core/error.hpp"
-#include "core/pcap_reader.hpp"
-#include "core/velodyne_decoder.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/base/error.hpp"
+#include "core/logs/pcap_reader.hpp"
+#include "core/sensors/velodyne_decoder.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto bytes = std::as_bytes(std::span(data, size));

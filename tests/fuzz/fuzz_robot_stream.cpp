@@ -6,9 +6,9 @@
 #include <span>
 #include <string_view>
 
-#include "core/error.hpp"
-#include "core/robot_profile.hpp"
-#include "core/robot_stream.hpp"
+#include "core/base/error.hpp"
+#include "core/link/robot_profile.hpp"
+#include "core/link/robot_stream.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto bytes = std::as_bytes(std::span(data, size));

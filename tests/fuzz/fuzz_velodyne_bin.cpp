@@ -4,8 +4,8 @@
 #include <span>
 #include <vector>
 
-#include "core/flag_map.hpp"
-#include "core/kitti_raw_reader.hpp"
+#include "core/terrain/flag_map.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   terrascope::Diagnostics diag;

@@ -9,9 +9,9 @@
 #include <span>
 #include <string_view>
 
-#include "core/nmea.hpp"
-#include "core/velodyne_decoder.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/sensors/nmea.hpp"
+#include "core/sensors/velodyne_decoder.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 namespace {
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "core/nmea.hpp"
-#include "core/pcap_writer.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/sensors/nmea.hpp"
+#include "core/logs/pcap_writer.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 namespace {
 

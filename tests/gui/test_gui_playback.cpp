@@ -29,10 +29,12 @@
 #include <QMouseEvent>
 #include <QWheelEvent>
 
-#include "core/kitti_raw_reader.hpp"
-#include "core/link_recording.hpp"
-#include "core/map_store.hpp"
-#include "core/velodyne_pcap_source.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/link/link_recording.hpp"
+#include "core/logs/pcap_reader.hpp"
+#include "core/pipeline/source_registry.hpp"
+#include "core/store/map_store.hpp"
+#include "core/logs/velodyne_pcap_source.hpp"
 #include "ui/terrain_scene.hpp"
 #include "ui/camera_panel.hpp"
 #include "ui/main_window.hpp"
@@ -149,7 +151,7 @@ struct Expectations {
 };
 
 // Shows the window and plays `log` at 8×; `finished` turns true at the end of playback.
-void open_at_8x(MainWindow& w, const fs::path& log, const std::string& texture, bool& finished) {
+void open_at_8x(MainWindow& w, const fs::path& log, gpu::TextureBackend texture, bool& finished) {
   w.quiet_errors = true;
   w.resize(1280, 800);
   w.show();
@@ -168,7 +170,7 @@ void record_sim(const fs::path& log, double seconds) {
 void play_check_and_scrub(const fs::path& log, const std::string& tag, const Expectations& expect) {
   MainWindow w;
   bool finished = false;
-  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "cpu", finished));
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, gpu::TextureBackend::kCpu, finished));
   ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 600'000)) << "playback did not end";
   ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
   wait_for([] { return false; }, 300);  // the last frame
@@ -336,7 +338,7 @@ TEST(GuiPlayback, TheViewAnswersInputDuringPlaybackAt8x) {
   ASSERT_NO_FATAL_FAILURE(record_sim(log, 4));
   MainWindow w;
   bool finished = false;
-  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "cpu", finished));
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, gpu::TextureBackend::kCpu, finished));
   std::vector<double> latencies_ms, frames_ms;
   QElapsedTimer clock;
   clock.start();
@@ -381,7 +383,7 @@ TEST(GuiPlayback, AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps) {
   if (!fs::exists(capture)) GTEST_SKIP() << "Velodyne capture not found at " << capture << " (../shared/data is absent)";
   MainWindow w;
   bool finished = false;
-  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, capture, "off", finished));
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, capture, gpu::TextureBackend::kOff, finished));
   ASSERT_TRUE(wait_for([&] { return finished || !w.last_error().isEmpty(); }, 120'000));
   ASSERT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
   wait_for([] { return false; }, 300);
@@ -404,7 +406,7 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
   ASSERT_NO_FATAL_FAILURE(record_sim(log, 1));
   MainWindow w;
   bool finished = false;
-  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, "off", finished));
+  ASSERT_NO_FATAL_FAILURE(open_at_8x(w, log, gpu::TextureBackend::kOff, finished));
   ASSERT_TRUE(wait_for([&] { return finished; }, 120'000));
   PlaybackSession* const open = w.session();
   ASSERT_NE(open, nullptr);
@@ -441,6 +443,70 @@ TEST(GuiPlayback, AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays) {
 }
 
 // Live: the embedded default's simulated robot on loopback, driven by key presses.
+// The command line and the application answer "what is this path" alike (the source registry):
+// a simulator recording (a KITTI raw drive), its pcap, a link recording made from that pcap and
+// a map built from the recording each open as the kind they were made as, in both — and a map is
+// refused by `build`, which reads logs.
+TEST(GuiPlayback, TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput) {
+  const fs::path dir = kOut / "kinds";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path rec = dir / "rec", pcap = dir / "rec.pcap", link = dir / "linkrec", map = dir / "rec.terrain";
+  {
+    const std::string cmd = std::string(TERRASCOPE_SIM) + " record --seconds 1.5 --camera-rate 1 --out '" + rec.string() +
+                            "' --pcap '" + pcap.string() + "' > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  {  // What the link would have recorded of that drive's LiDAR and position packets.
+    RobotProfile profile;
+    profile.rig_imu = *KittiRawReader(rec, KittiReaderOptions{.load_images = false}).rig();
+    LinkRecorder recorder(link, profile);
+    PcapReader reader(pcap);
+    while (const auto d = reader.next()) recorder.datagram(d->dst_port, d->capture_ns, d->payload);
+    recorder.close();
+  }
+  {
+    const std::string cmd = std::string(TERRASCOPE_CLI) + " build '" + rec.string() + "' --map '" + map.string() +
+                            "' --texture off -q > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  const std::vector<std::pair<fs::path, InputKind>> inputs = {{rec, InputKind::kKittiRaw},
+                                                              {pcap, InputKind::kVelodyneCapture},
+                                                              {link, InputKind::kLinkRecording},
+                                                              {map, InputKind::kMap}};
+  for (const auto& [path, made_as] : inputs) {
+    const std::string name(input_kind_info(made_as).name);
+    // The CLI says which source it opened, and maps the log.
+    const fs::path out = dir / ("out-" + path.filename().string());
+    const std::string cmd = std::string(TERRASCOPE_CLI) + " build '" + path.string() + "' --out '" + out.string() +
+                            "' --texture off 2>&1";
+    std::string said;
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    char line[1024];
+    while (std::fgets(line, sizeof line, pipe) != nullptr) said += line;
+    const int rc = ::pclose(pipe);
+    if (made_as == InputKind::kMap) {
+      EXPECT_NE(rc, 0) << said;
+      EXPECT_NE(said.find("a map file, not a log"), std::string::npos) << said;
+    } else {
+      EXPECT_EQ(rc, 0) << said;
+      EXPECT_NE(said.find("input: " + path.string() + " (" + name + ")"), std::string::npos) << said;
+      EXPECT_TRUE(fs::exists(out / "voxels.ply")) << said;
+    }
+    // The application opens the same kind, and shows it.
+    MainWindow w;
+    w.quiet_errors = true;
+    bool opened = false;
+    QObject::connect(&w, &MainWindow::session_opened, [&opened] { opened = true; });
+    ASSERT_TRUE(w.open_log(QString::fromStdString(path.string()), {.texture = gpu::TextureBackend::kOff, .speed = 8.0}));
+    ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 120'000)) << path;
+    EXPECT_TRUE(w.last_error().isEmpty()) << w.last_error().toStdString();
+    ASSERT_TRUE(w.input_kind().has_value()) << path;
+    EXPECT_EQ(*w.input_kind(), made_as) << path << ": the application opened it as " << input_kind_info(*w.input_kind()).name;
+  }
+}
+
 TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   MainWindow w;
   w.quiet_errors = true;

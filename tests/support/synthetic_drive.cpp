@@ -3,8 +3,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "core/lidar_model.hpp"
-#include "core/pose.hpp"
+#include "core/sensors/lidar_model.hpp"
+#include "core/geometry/pose.hpp"
 
 namespace terrascope {
 namespace {

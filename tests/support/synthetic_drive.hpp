@@ -11,8 +11,8 @@
 
 #include <Eigen/Geometry>
 
-#include "core/batch_source.hpp"
-#include "core/geodesy.hpp"
+#include "core/sensors/batch_source.hpp"
+#include "core/geometry/geodesy.hpp"
 #include "tests/support/synthetic_scene.hpp"
 
 namespace terrascope {

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
-#include "core/texture_job.hpp"
+#include "core/terrain/texture_job.hpp"
 
 namespace terrascope {
 

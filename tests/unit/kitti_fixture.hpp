@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/sensor_batch.hpp"
+#include "core/sensors/sensor_batch.hpp"
 
 namespace terrascope::test {
 

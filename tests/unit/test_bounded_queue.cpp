@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/bounded_queue.hpp"
+#include "core/base/bounded_queue.hpp"
 
 namespace terrascope {
 namespace {

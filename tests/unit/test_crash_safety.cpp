@@ -21,7 +21,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/map_store.hpp"
+#include "core/store/map_store.hpp"
 
 namespace terrascope {
 namespace {

@@ -12,8 +12,8 @@
 #include <openssl/evp.h>
 #include <openssl/hmac.h>
 
-#include "core/drive_command.hpp"
-#include "core/error.hpp"
+#include "core/link/drive_command.hpp"
+#include "core/base/error.hpp"
 
 namespace terrascope {
 namespace {

@@ -12,10 +12,10 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
-#include "core/error.hpp"
-#include "core/gltf_export.hpp"
-#include "core/terrain_ply.hpp"
-#include "core/top_view.hpp"
+#include "core/base/error.hpp"
+#include "core/export/gltf_export.hpp"
+#include "core/export/terrain_ply.hpp"
+#include "core/export/top_view.hpp"
 
 namespace terrascope {
 namespace {

@@ -7,8 +7,8 @@
 #include <limits>
 #include <vector>
 
-#include "core/error.hpp"
-#include "core/flag_map.hpp"
+#include "core/base/error.hpp"
+#include "core/terrain/flag_map.hpp"
 
 namespace terrascope {
 namespace {

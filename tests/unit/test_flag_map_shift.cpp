@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "core/flag_map.hpp"
+#include "core/terrain/flag_map.hpp"
 
 namespace terrascope {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "core/geodesy.hpp"
+#include "core/geometry/geodesy.hpp"
 
 namespace terrascope {
 namespace {

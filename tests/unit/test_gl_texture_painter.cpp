@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/texture_painter_cpu.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 #include "gpu/gl_texture_painter.hpp"
 #include "tests/support/texture_scene.hpp"
 

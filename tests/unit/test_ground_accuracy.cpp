@@ -1,5 +1,5 @@
 // Ground segmentation accuracy against the simulator's per-point labels on the fixed 60 s
-// drives (core/sim/drives.hpp), the same runs as `terrascope-cli eval-ground` and the README.
+// drives (sim/drives.hpp), the same runs as `terrascope-cli eval-ground` and the README.
 // Thresholds sit a little below what was measured (README), so a regression fails.
 
 #include <string>
@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/ground_eval.hpp"
-#include "core/sim/drives.hpp"
+#include "core/eval/ground_eval.hpp"
+#include "sim/drives.hpp"
 
 namespace terrascope {
 namespace {

@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "core/ground_mesh.hpp"
+#include "core/terrain/ground_mesh.hpp"
 
 namespace terrascope {
 namespace {

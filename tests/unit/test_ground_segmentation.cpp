@@ -10,9 +10,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "core/ground_mesh.hpp"
-#include "core/ground_segmentation.hpp"
+#include "core/base/error.hpp"
+#include "core/terrain/ground_mesh.hpp"
+#include "core/terrain/ground_segmentation.hpp"
 
 namespace terrascope {
 namespace {

@@ -8,8 +8,8 @@
 #include <limits>
 #include <string>
 
-#include "core/error.hpp"
-#include "core/kitti_raw_reader.hpp"
+#include "core/base/error.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
 #include "kitti_fixture.hpp"
 
 namespace terrascope {

@@ -6,10 +6,10 @@
 #include <fstream>
 #include <string>
 
-#include "core/geodesy.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/kitti_oxts.hpp"
-#include "core/pose.hpp"
+#include "core/geometry/geodesy.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/logs/kitti_oxts.hpp"
+#include "core/geometry/pose.hpp"
 #include "test_data.hpp"
 
 namespace terrascope {

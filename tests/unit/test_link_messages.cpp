@@ -11,14 +11,14 @@
 #include <regex>
 #include <string>
 
-#include "core/error.hpp"
-#include "core/link_faults.hpp"
-#include "core/link_health.hpp"
-#include "core/nav_datagram.hpp"
-#include "core/robot_profile.hpp"
-#include "core/robot_stream.hpp"
-#include "core/sim/sim_rig.hpp"
-#include "core/wire_bytes.hpp"
+#include "core/base/error.hpp"
+#include "core/link/link_faults.hpp"
+#include "core/link/link_health.hpp"
+#include "core/link/nav_datagram.hpp"
+#include "core/link/robot_profile.hpp"
+#include "core/link/robot_stream.hpp"
+#include "sim/sim_rig.hpp"
+#include "core/base/wire_bytes.hpp"
 
 namespace terrascope {
 namespace {

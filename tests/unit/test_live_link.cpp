@@ -13,18 +13,18 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/drive_command.hpp"
-#include "core/link_recording.hpp"
-#include "core/live_batch_assembler.hpp"
-#include "core/nav_datagram.hpp"
-#include "core/robot_link.hpp"
-#include "core/robot_stream.hpp"
-#include "core/sim/sim_robot.hpp"
-#include "core/sim/sim_source.hpp"
-#include "core/tcp_socket.hpp"
-#include "core/udp_socket.hpp"
-#include "core/velodyne_packet.hpp"
-#include "core/velodyne_pcap_source.hpp"
+#include "core/link/drive_command.hpp"
+#include "core/link/link_recording.hpp"
+#include "core/link/live_batch_assembler.hpp"
+#include "core/link/nav_datagram.hpp"
+#include "core/link/robot_link.hpp"
+#include "core/link/robot_stream.hpp"
+#include "sim/sim_robot.hpp"
+#include "sim/sim_source.hpp"
+#include "core/link/tcp_socket.hpp"
+#include "core/link/udp_socket.hpp"
+#include "core/sensors/velodyne_packet.hpp"
+#include "core/logs/velodyne_pcap_source.hpp"
 
 namespace terrascope {
 namespace {

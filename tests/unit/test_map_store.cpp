@@ -14,9 +14,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/map_store.hpp"
-#include "core/store_codec.hpp"
-#include "core/terrain_at_time.hpp"
+#include "core/store/map_store.hpp"
+#include "core/store/store_codec.hpp"
+#include "core/store/terrain_at_time.hpp"
 
 namespace terrascope {
 namespace {
@@ -92,9 +92,9 @@ TEST(StoreCodec, VoxelsAndTexturesRoundTripAndDamageIsAParseError) {
   for (std::size_t i = 0; i < texels.size() / 2; ++i) texels[i] = pack_texel(static_cast<std::uint8_t>(1 + rng() % 255), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(i), 77);
   for (TextureCodec codec : {TextureCodec::kZstd, TextureCodec::kPng}) {
     const Blob t = encode_texture(texels, codec);
-    EXPECT_EQ(decode_texture(t, codec, "test"), texels) << to_string(codec);
+    EXPECT_EQ(decode_texture(t, codec, "test"), texels) << codec_name(codec);
     Blob damaged(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2));
-    EXPECT_THROW(decode_texture(damaged, codec, "test"), ParseError) << to_string(codec);
+    EXPECT_THROW(decode_texture(damaged, codec, "test"), ParseError) << codec_name(codec);
   }
   Blob damaged(blob.begin(), blob.begin() + 10);
   EXPECT_THROW(decode_voxels(damaged, "test"), ParseError);
@@ -163,9 +163,8 @@ TEST(MapStore, WhatIsWrittenReadsBackByNodeAndTime) {
 TEST(MapStore, TextureVersionsAreKeptAtTheConfiguredRateAndReadByTime) {
   const fs::path path = temp_map("versions.terrain");
   {
-    MapStore store(path, MapOpen::kWrite);
+    MapStore store(path, MapOpen::kWrite, MapWriteConfig{.texture_version_period_ns = kSecond});
     store.set_meta("textures", "on");
-    store.set_texture_version_period(kSecond);
     store.begin_session("unit test");
     StoreBatch b = batch(0, 10.0, 0);
     b.new_nodes = {{0, 0}};  // gets a blank texture row now
@@ -292,9 +291,8 @@ TEST(MapStore, MergesAreSpreadOverWritesAndMergeNewBlocksFirst) {
   using Blocks = std::vector<std::pair<std::int64_t, std::int64_t>>;
   const fs::path path = temp_map("spread.terrain");
   const NodeKey a{0, 0}, b{1, 0}, c{2, 0};
-  MapStore store(path, MapOpen::kWrite);
+  MapStore store(path, MapOpen::kWrite, MapWriteConfig{.compaction_budget_ms = 0.0});
   store.begin_session("unit test");
-  store.set_compaction_budget(0.0);
   std::vector<ColoredVoxel> written_b;
   int next = 0;  // distinct voxel keys: x in 0–127 is node a, 128–255 b, 256– c
   auto write = [&](std::int64_t index, std::vector<NodeKey> into, std::vector<NodeKey> compact, bool is_batch = true) {

@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "core/nmea.hpp"
+#include "core/base/error.hpp"
+#include "core/sensors/nmea.hpp"
 
 namespace terrascope {
 namespace {

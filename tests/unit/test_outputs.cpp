@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "core/error.hpp"
-#include "core/ply_writer.hpp"
-#include "core/run_summary.hpp"
+#include "core/base/error.hpp"
+#include "core/export/ply_writer.hpp"
+#include "core/pipeline/run_summary.hpp"
 
 namespace terrascope {
 namespace {

@@ -11,10 +11,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/error.hpp"
-#include "core/pcap_reader.hpp"
-#include "core/pcap_writer.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/base/error.hpp"
+#include "core/logs/pcap_reader.hpp"
+#include "core/logs/pcap_writer.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 namespace terrascope {
 namespace {

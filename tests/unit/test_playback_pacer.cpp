@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/playback_pacer.hpp"
+#include "core/pipeline/playback_pacer.hpp"
 
 namespace terrascope {
 namespace {

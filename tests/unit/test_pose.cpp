@@ -7,8 +7,8 @@
 #include <Eigen/QR>
 #include <gtest/gtest.h>
 
-#include "core/flag_map.hpp"
-#include "core/pose.hpp"
+#include "core/terrain/flag_map.hpp"
+#include "core/geometry/pose.hpp"
 
 namespace terrascope {
 namespace {
@@ -167,8 +167,8 @@ TEST(Trajectory, FollowsACornerWithoutCuttingItAndSmoothsTiltByDefault) {
   // ±0.03° of alternating roll and yaw noise on every other sample.
   const double noise = 0.0005;
   TrajectoryConfig full, off;
-  full.attitude_smoothing = AttitudeSmoothing::full;
-  off.attitude_smoothing = AttitudeSmoothing::off;
+  full.attitude_smoothing = AttitudeSmoothing::kFull;
+  off.attitude_smoothing = AttitudeSmoothing::kOff;
   Trajectory clean, noisy, noisy_raw(off), noisy_full(full), clean_full(full);
   for (int i = 0; i <= 300; ++i) {
     const double t = i * 0.01;
@@ -212,7 +212,7 @@ TEST(Trajectory, TiltSmoothingKeepsTheHeadingStepWhereACornerBegins) {
                            Eigen::AngleAxisd(-grade, Eigen::Vector3d::UnitY()));
   };
   TrajectoryConfig full;
-  full.attitude_smoothing = AttitudeSmoothing::full;
+  full.attitude_smoothing = AttitudeSmoothing::kFull;
   Trajectory tilt, all(full);
   for (int i = 0; i <= 300; ++i) {
     const double t = i * 0.01;
@@ -251,8 +251,8 @@ TEST(Trajectory, RejectsNonIncreasingTimesAndNonFinitePoses) {
 // a 0.2 s dropout and 3 s at 20 Hz, so windows open and close unevenly and some hold fewer
 // samples than the minimum (those keep the sample as it was).
 TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
-  for (const AttitudeSmoothing mode : {AttitudeSmoothing::off, AttitudeSmoothing::tilt, AttitudeSmoothing::full}) {
-    const bool attitude = mode != AttitudeSmoothing::off;
+  for (const AttitudeSmoothing mode : {AttitudeSmoothing::kOff, AttitudeSmoothing::kTilt, AttitudeSmoothing::kFull}) {
+    const bool attitude = mode != AttitudeSmoothing::kOff;
     TrajectoryConfig config;
     config.attitude_smoothing = mode;
     Trajectory traj(config);
@@ -299,7 +299,7 @@ TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
           A.row(static_cast<Eigen::Index>(k)) << 1.0, tau, tau * tau;
           const Eigen::AngleAxisd r(qi.conjugate() * Eigen::Quaterniond(poses[j].linear()));
           const Eigen::Vector3d rv = r.angle() * r.axis();
-          if (mode == AttitudeSmoothing::tilt) {
+          if (mode == AttitudeSmoothing::kTilt) {
             X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), rv.dot(e1), rv.dot(e2), 0.0;
           } else {
             X.row(static_cast<Eigen::Index>(k)) << poses[j].translation().transpose(), rv.transpose();
@@ -308,7 +308,7 @@ TEST(Trajectory, EachSmoothedSampleIsTheFitOfItsWindow) {
         const Eigen::MatrixXd coefficients = A.householderQr().solve(X);
         t_expected = coefficients.block<1, 3>(0, 0).transpose();
         if (attitude) {
-          const Eigen::Vector3d r = mode == AttitudeSmoothing::tilt
+          const Eigen::Vector3d r = mode == AttitudeSmoothing::kTilt
                                         ? Eigen::Vector3d(coefficients(0, 3) * e1 + coefficients(0, 4) * e2)
                                         : Eigen::Vector3d(coefficients.block<1, 3>(0, 3).transpose());
           if (r.norm() > 0.0) q_expected = qi * Eigen::Quaterniond(Eigen::AngleAxisd(r.norm(), r / r.norm()));

@@ -14,12 +14,12 @@
 
 #include <gtest/gtest.h>
 
-#include "core/geodesy.hpp"
-#include "core/kitti_raw_reader.hpp"
-#include "core/pose.hpp"
-#include "core/pose_sanity.hpp"
-#include "core/registration.hpp"
-#include "core/sim/sim_source.hpp"
+#include "core/geometry/geodesy.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/geometry/pose.hpp"
+#include "core/geometry/pose_sanity.hpp"
+#include "core/terrain/registration.hpp"
+#include "sim/sim_source.hpp"
 #include "tests/unit/test_data.hpp"
 
 namespace terrascope {

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/kitti_raw_reader.hpp"
-#include "core/kitti_raw_writer.hpp"
-#include "core/sim/sim_source.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/logs/kitti_raw_writer.hpp"
+#include "sim/sim_source.hpp"
 
 namespace terrascope {
 namespace {

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <memory>
 
-#include "core/pose.hpp"
-#include "core/sim/sim_source.hpp"
+#include "core/geometry/pose.hpp"
+#include "sim/sim_source.hpp"
 
 namespace terrascope::sim {
 namespace {

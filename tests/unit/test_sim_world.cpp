@@ -6,12 +6,12 @@
 #include <cstdio>
 #include <numbers>
 
-#include "core/lidar_model.hpp"
-#include "core/process_memory.hpp"
-#include "core/sim/sim_camera.hpp"
-#include "core/sim/sim_lidar.hpp"
-#include "core/sim/sim_rig.hpp"
-#include "core/sim/world.hpp"
+#include "core/sensors/lidar_model.hpp"
+#include "core/base/process_memory.hpp"
+#include "sim/sim_camera.hpp"
+#include "sim/sim_lidar.hpp"
+#include "sim/sim_rig.hpp"
+#include "sim/world.hpp"
 
 namespace terrascope::sim {
 namespace {

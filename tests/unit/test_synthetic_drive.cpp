@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "core/registration.hpp"
+#include "core/terrain/registration.hpp"
 #include "tests/support/synthetic_drive.hpp"
 
 namespace terrascope {

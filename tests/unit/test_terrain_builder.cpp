@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "core/terrain_builder.hpp"
+#include "core/terrain/terrain_builder.hpp"
 
 namespace terrascope {
 namespace {

@@ -8,16 +8,16 @@
 
 #include <gtest/gtest.h>
 
-#include "core/allocator_tuning.hpp"
-#include "core/map_store.hpp"
-#include "core/process_memory.hpp"
-#include "core/sim/drives.hpp"
-#include "core/sim/route.hpp"
-#include "core/sim/world.hpp"
-#include "core/sim/sim_source.hpp"
-#include "core/terrain_at_time.hpp"
-#include "core/terrain_pipeline.hpp"
-#include "core/texture_painter_cpu.hpp"
+#include "core/base/allocator_tuning.hpp"
+#include "core/store/map_store.hpp"
+#include "core/base/process_memory.hpp"
+#include "sim/drives.hpp"
+#include "sim/route.hpp"
+#include "sim/world.hpp"
+#include "sim/sim_source.hpp"
+#include "core/store/terrain_at_time.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 
 namespace terrascope {
 namespace {
@@ -56,8 +56,8 @@ TEST(TerrainPaging, ThreeLoopsOfTheSameStreetsAddNoDuplicateVoxels) {
   const PipelineTotals totals = pipeline.run([&](const BatchReport& r) {
     if (first_ns < 0) first_ns = r.stamp_ns;
     const auto loop = std::min<std::size_t>(2, static_cast<std::size_t>(static_cast<double>(r.stamp_ns - first_ns) * 1e-9 / loop_s));
-    voxels[loop] += r.counters.new_voxels;
-    points[loop] += r.counters.points_seen - r.counters.points_outside;
+    voxels[loop] += r.registration.counters.new_voxels;
+    points[loop] += r.registration.counters.points_seen - r.registration.counters.points_outside;
     durable += r.store.durable ? 1U : 0U;
   });
   EXPECT_EQ(durable, totals.batches);
@@ -112,7 +112,7 @@ TEST(TerrainPaging, ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive) {
   std::uint64_t voxels = 0;
   pipeline.run([&](const BatchReport& r) {
     if (first_ns < 0) first_ns = r.stamp_ns;
-    voxels += r.counters.new_voxels;
+    voxels += r.registration.counters.new_voxels;
     max_nodes = std::max(max_nodes, r.store.paging.resident_nodes);
     max_textures = std::max(max_textures, r.store.paging.resident_textures);
     loaded = r.store.paging.nodes_loaded;
@@ -197,7 +197,7 @@ TEST(TerrainAtTime, TheStateAfterEachBatchHasTheRunningVoxelTotalOfTheBuild) {
   {
     TerrainPipeline pipeline(source, pipeline_config);
     std::size_t total = 0;
-    pipeline.run([&](const BatchReport& r) { running.push_back(total += r.counters.new_voxels); });
+    pipeline.run([&](const BatchReport& r) { running.push_back(total += r.registration.counters.new_voxels); });
   }
   const MapStore store(map, MapOpen::kRead);
   const std::vector<BatchPose> trajectory = store.trajectory();

@@ -2,7 +2,11 @@
 // bad batches that are reported while processing goes on, and errors that reach the caller.
 
 #include <atomic>
+#include <cmath>
+#include <filesystem>
 #include <map>
+#include <set>
+#include <tuple>
 #include <memory>
 #include <stdexcept>
 #include <thread>
@@ -10,10 +14,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/kitti_raw_reader.hpp"
-#include "core/terrain_pipeline.hpp"
-#include "core/sim/sim_source.hpp"
-#include "core/texture_painter_cpu.hpp"
+#include "core/logs/kitti_raw_reader.hpp"
+#include "core/pipeline/terrain_pipeline.hpp"
+#include "sim/sim_source.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 #include "kitti_fixture.hpp"
 
 namespace terrascope {
@@ -104,7 +108,7 @@ TEST(TerrainPipeline, LiveInputDropsTheOldestWhenTheTerrainStageLags) {
   ScriptedSource source(std::vector<Kind>(kBatches, Kind::kEmpty));
   PipelineConfig config;
   config.mode = SourceMode::kLive;
-  config.queue_capacity = 3;
+  config.live_queue_capacity = 3;
   TerrainPipeline pipeline(source, config);
   std::size_t reports = 0;
   std::size_t last_index = 0;
@@ -130,12 +134,12 @@ TEST(TerrainPipeline, EmptyAndOutOfWindowBatchesAreReportedAndProcessingGoesOn) 
   std::vector<BatchReport> reports;
   pipeline.run([&](const BatchReport& r) { reports.push_back(r); });
   ASSERT_EQ(reports.size(), 4U);
-  EXPECT_GT(reports[0].counters.new_voxels, 0U);
-  EXPECT_EQ(reports[1].points_sensed, 0U);
-  EXPECT_EQ(reports[1].counters.new_voxels, 0U);
-  EXPECT_EQ(reports[2].counters.points_outside, reports[2].points_sensed);  // 5 km away: outside the window
-  EXPECT_EQ(reports[2].counters.new_voxels, 0U);
-  EXPECT_GT(reports[3].counters.new_voxels, 0U);  // and the next batch maps again
+  EXPECT_GT(reports[0].registration.counters.new_voxels, 0U);
+  EXPECT_EQ(reports[1].registration.points_sensed, 0U);
+  EXPECT_EQ(reports[1].registration.counters.new_voxels, 0U);
+  EXPECT_EQ(reports[2].registration.counters.points_outside, reports[2].registration.points_sensed);  // 5 km away: outside the window
+  EXPECT_EQ(reports[2].registration.counters.new_voxels, 0U);
+  EXPECT_GT(reports[3].registration.counters.new_voxels, 0U);  // and the next batch maps again
   EXPECT_GT(reports[0].terrain.ground, 0U);
 }
 
@@ -159,7 +163,7 @@ TEST(TerrainPipeline, ACorruptImageFileIsReportedAndTheDriveStillMaps) {
   ASSERT_FALSE(reader.diagnostics().messages().empty());
   EXPECT_NE(reader.diagnostics().messages().front().find("0000000001.png"), std::string::npos);
   std::size_t voxels = 0;
-  for (const BatchReport& r : reports) voxels += r.counters.new_voxels;
+  for (const BatchReport& r : reports) voxels += r.registration.counters.new_voxels;
   EXPECT_GT(voxels, 0U);
 }
 
@@ -215,10 +219,10 @@ TEST(TerrainPipeline, DeltasReplayedInOrderRebuildTheFinalTerrain) {
   pipeline.run([&](const BatchReport& r) {
     ASSERT_NE(r.delta, nullptr);
     EXPECT_EQ(r.delta->batch_index, r.index);
-    EXPECT_EQ(r.delta->T_world_lidar.has_value(), !r.rejected);
+    EXPECT_EQ(r.delta->T_world_lidar.has_value(), !r.registration.rejected);
     nonground += r.delta->nonground.size();
     ground += r.delta->ground_voxels;
-    new_voxels += r.counters.new_voxels;
+    new_voxels += r.registration.counters.new_voxels;
     for (const NodeMesh& m : r.delta->meshes) meshes.insert_or_assign({m.key.x, m.key.y}, m);
     for (const TextureUpdate& t : r.delta->textures) textures.insert_or_assign({t.key.x, t.key.y}, t);
     with_images += r.delta->images.empty() ? 0U : 1U;
@@ -274,6 +278,60 @@ TEST(TerrainPipeline, StopEndsARunEarly) {
   });
   EXPECT_GE(reports, 5U);
   EXPECT_LT(reports, 200U);
+}
+
+
+// One grid setting reaches every stage (flag map, segmentation, MDB, pager) and the map file;
+// a continued map keeps its own grid and refuses another.
+TEST(TerrainPipeline, TheGridReachesEveryStageAndStaysWithTheMap) {
+  const std::filesystem::path map =
+      std::filesystem::temp_directory_path() / ("terrascope_grid_" + std::to_string(::getpid()) + ".terrain");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(map.string() + suffix);
+  ScriptedSource source(std::vector<Kind>(3, Kind::kGround));
+  PipelineConfig config;
+  config.grid = GridConfig{.voxel_size_m = 0.2};
+  config.store = StoreConfig{.path = map};
+  std::optional<BatchReport> first;
+  {
+    TerrainPipeline pipeline(source, config);
+    pipeline.run([&](const BatchReport& r) {
+      if (!first) first = r;
+    });
+    EXPECT_EQ(pipeline.registration().flag_map().config().voxel_size_m, 0.2);
+    EXPECT_EQ(pipeline.terrain().config().segmentation.voxel_size_m, 0.2);
+    EXPECT_EQ(pipeline.terrain().config().mesh.cell_size_m, 0.2);
+  }
+  // The first batch opens one voxel per 0.2 m cube its points fall in, worked out here from its
+  // pose (Eq. 1) and the key ⌊p / μ⌋.
+  ASSERT_TRUE(first && first->registration.T_world_lidar);
+  std::set<std::tuple<long, long, long>> keys;
+  for (const LidarPoint& p : source.read(0).lidar.points) {
+    const Eigen::Vector3d w = *first->registration.T_world_lidar * Eigen::Vector3d(p.x_m, p.y_m, p.z_m);
+    keys.emplace(std::lround(std::floor(w.x() / 0.2)), std::lround(std::floor(w.y() / 0.2)),
+                 std::lround(std::floor(w.z() / 0.2)));
+  }
+  EXPECT_EQ(first->registration.counters.new_voxels, keys.size());
+  {
+    const MapStore store(map, MapOpen::kView);
+    EXPECT_EQ(store.meta("voxel_size_m"), "0.2");
+    EXPECT_EQ(store.meta("cell_size_m"), "0.2");
+  }
+  // Continued without a grid: the map's. With another: refused, naming both.
+  PipelineConfig again;
+  again.store = StoreConfig{.path = map};
+  {
+    TerrainPipeline pipeline(source, again);
+    EXPECT_EQ(pipeline.terrain().config().mesh.cell_size_m, 0.2);
+    EXPECT_EQ(pipeline.registration().flag_map().config().voxel_size_m, 0.2);
+  }
+  again.grid = GridConfig{};
+  try {
+    TerrainPipeline pipeline(source, again);
+    ADD_FAILURE() << "a map continued with another grid";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("the map was made with 0.2 m voxels, not 0.1 m"), std::string::npos) << e.what();
+  }
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(map.string() + suffix);
 }
 
 }  // namespace

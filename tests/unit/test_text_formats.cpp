@@ -4,10 +4,10 @@
 
 #include <string>
 
-#include "core/error.hpp"
-#include "core/kitti_oxts.hpp"
-#include "core/text_parse.hpp"
-#include "core/timestamp.hpp"
+#include "core/base/error.hpp"
+#include "core/logs/kitti_oxts.hpp"
+#include "core/base/text_parse.hpp"
+#include "core/base/timestamp.hpp"
 
 namespace terrascope {
 namespace {

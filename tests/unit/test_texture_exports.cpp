@@ -19,11 +19,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <tiny_gltf.h>
 
-#include "core/error.hpp"
-#include "core/gltf_export.hpp"
-#include "core/obj_export.hpp"
-#include "core/texture_image.hpp"
-#include "core/top_view.hpp"
+#include "core/base/error.hpp"
+#include "core/export/gltf_export.hpp"
+#include "core/export/obj_export.hpp"
+#include "core/export/texture_image.hpp"
+#include "core/export/top_view.hpp"
 
 namespace terrascope {
 namespace {

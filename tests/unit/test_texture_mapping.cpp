@@ -9,10 +9,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "core/occlusion_scene.hpp"
-#include "core/terrain_builder.hpp"
-#include "core/texture_image.hpp"
-#include "core/texture_painter_cpu.hpp"
+#include "core/terrain/occlusion_scene.hpp"
+#include "core/terrain/terrain_builder.hpp"
+#include "core/export/texture_image.hpp"
+#include "core/terrain/texture_painter_cpu.hpp"
 #include "tests/support/texture_scene.hpp"
 
 namespace terrascope {

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "core/velodyne_decoder.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/base/error.hpp"
+#include "core/sensors/velodyne_decoder.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 namespace terrascope {
 namespace {

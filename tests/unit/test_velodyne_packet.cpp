@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "core/velodyne_packet.hpp"
+#include "core/base/error.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 
 namespace terrascope {
 namespace {

@@ -14,12 +14,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/lidar_model.hpp"
-#include "core/pcap_reader.hpp"
-#include "core/pcap_writer.hpp"
-#include "core/velodyne_decoder.hpp"
-#include "core/velodyne_packet.hpp"
-#include "core/velodyne_pcap_source.hpp"
+#include "core/sensors/lidar_model.hpp"
+#include "core/logs/pcap_reader.hpp"
+#include "core/logs/pcap_writer.hpp"
+#include "core/sensors/velodyne_decoder.hpp"
+#include "core/sensors/velodyne_packet.hpp"
+#include "core/logs/velodyne_pcap_source.hpp"
 #include "test_data.hpp"
 
 namespace terrascope {

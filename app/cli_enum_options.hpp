@@ -1,0 +1,61 @@
+#pragma once
+// The options whose values name an enum, shared by the commands that take them: each name maps
+// to its value (any case), others are refused with the list of names. The defaults stay those of
+// the configuration structs the values go into.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "core/geometry/pose.hpp"
+#include "core/store/store_codec.hpp"
+#include "core/terrain/ground_segmentation.hpp"
+#include "gpu/texture_backend.hpp"
+
+namespace terrascope::cli {
+
+// An option whose value is one of `names` (any case), stored as the enum value it names; others
+// are refused with the list of names.
+template <typename Enum>
+void add_enum_option(CLI::App& cmd, const std::string& flag, Enum& value, const std::map<std::string, Enum>& names,
+                     const std::string& help) {
+  std::vector<std::string> keys;
+  for (const auto& entry : names) keys.push_back(entry.first);
+  cmd.add_option_function<std::string>(
+         flag,
+         [&value, names](const std::string& name) {
+           for (const auto& [key, v] : names) {
+             if (CLI::detail::to_lower(name) == key) value = v;
+           }
+         },
+         help)
+      ->check(CLI::IsMember(keys, CLI::ignore_case));
+}
+
+inline void add_attitude_smoothing_option(CLI::App& cmd, AttitudeSmoothing& value) {
+  add_enum_option(cmd, "--attitude-smoothing", value,
+                  {{"off", AttitudeSmoothing::kOff}, {"tilt", AttitudeSmoothing::kTilt}, {"full", AttitudeSmoothing::kFull}},
+                  "Smooth the navigation's attitude: off, tilt (roll and pitch, the default) or full (heading too)");
+}
+
+inline void add_ground_method_option(CLI::App& cmd, GroundMethod& value) {
+  add_enum_option(cmd, "--method", value,
+                  {{"local", GroundMethod::kLocalHistogram}, {"paper", GroundMethod::kGlobalHistogram}},
+                  "Ground segmentation: local (default) or paper (global histogram)");
+}
+
+inline void add_texture_codec_option(CLI::App& cmd, TextureCodec& value) {
+  add_enum_option(cmd, "--texture-codec", value, {{"zstd", TextureCodec::kZstd}, {"png", TextureCodec::kPng}},
+                  "Node textures in the map: zstd (default) or png");
+}
+
+// `--texture`: all four painters (cpu, gl, auto, off), or without `off` where a painter is needed.
+inline void add_texture_option(CLI::App& cmd, gpu::TextureBackend& value, const std::string& help, bool with_off = true) {
+  std::map<std::string, gpu::TextureBackend> names = gpu::texture_backend_names();
+  if (!with_off) names.erase("off");
+  add_enum_option(cmd, "--texture", value, names, help);
+}
+
+}  // namespace terrascope::cli

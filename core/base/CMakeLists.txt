@@ -1,0 +1,13 @@
+# core/base: Errors, bounded queues, text and time parsing, the worker pool, process memory.
+terrascope_add_part(base
+  SOURCES
+    allocator_tuning.cpp
+    error.cpp
+    process_memory.cpp
+    text_parse.cpp
+    timestamp.cpp
+    worker_pool.cpp
+    bounded_queue.hpp
+    median.hpp
+    wire_bytes.hpp
+  PUBLIC Threads::Threads)

@@ -1,0 +1,18 @@
+# core/link: The robot link: sockets, streams, robot profiles, drive commands, link health and faults, recordings, the live source.
+terrascope_add_part(link
+  SOURCES
+    command_sender.cpp
+    drive_command.cpp
+    link_faults.cpp
+    link_health.cpp
+    link_recording.cpp
+    live_batch_assembler.cpp
+    live_source.cpp
+    nav_datagram.cpp
+    robot_link.cpp
+    robot_profile.cpp
+    robot_stream.cpp
+    socket_address.cpp
+    tcp_socket.cpp
+    udp_socket.cpp
+  PRIVATE opencv_imgcodecs OpenSSL::Crypto tomlplusplus::tomlplusplus)

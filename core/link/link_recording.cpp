@@ -1,0 +1,229 @@
+#include "core/link/link_recording.hpp"
+
+#include <deque>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/logs/pcap_reader.hpp"
+
+namespace terrascope {
+namespace {
+
+constexpr const char* kProfile = "profile.toml";
+constexpr const char* kPcap = "link.pcap";
+constexpr const char* kStream = "stream.bin";
+
+}  // namespace
+
+bool is_link_recording(const std::filesystem::path& folder) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(folder / kProfile, ec) && std::filesystem::is_regular_file(folder / kPcap, ec);
+}
+
+LinkRecorder::LinkRecorder(const std::filesystem::path& folder, const std::optional<RobotProfile>& profile)
+    : folder_(folder) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw IoError(folder.string() + ": cannot create the recording folder: " + ec.message());
+  if (profile) {
+    write_robot_profile(*profile, folder / kProfile);
+    profile_written_ = true;
+  }
+  pcap_.emplace(folder / kPcap);
+  stream_.open(folder / kStream, std::ios::binary | std::ios::trunc);
+  if (!stream_) throw IoError((folder / kStream).string() + ": cannot create");
+}
+
+LinkRecorder::~LinkRecorder() {
+  try {
+    close();
+  } catch (const Error&) {
+    // Reported by close() to those who call it; a destructor cannot.
+  }
+}
+
+void LinkRecorder::datagram(std::uint16_t port, std::int64_t receive_ns, std::span<const std::byte> payload) {
+  const std::lock_guard lock(mutex_);
+  if (!pcap_ || !error_.empty()) return;
+  try {
+    pcap_->write_udp(receive_ns, port, port, payload);
+    ++datagrams_;
+  } catch (const Error& e) {
+    error_ = e.what();  // a full disk: stop recording, keep what is there
+  }
+}
+
+void LinkRecorder::frame(const StreamFrame& f) {
+  const std::lock_guard lock(mutex_);
+  if (!stream_.is_open() || !error_.empty()) return;
+  if (f.type == StreamFrameType::kProfile && !profile_written_) {
+    std::ofstream out(folder_ / kProfile, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(f.payload.data()), static_cast<std::streamsize>(f.payload.size()));
+    if (!out) error_ = (folder_ / kProfile).string() + ": cannot write";
+    profile_written_ = true;
+  }
+  const std::vector<std::byte> bytes = encode_stream_frame(f.type, f.payload);
+  stream_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!stream_) error_ = (folder_ / kStream).string() + ": cannot write (disk full?)";
+  ++frames_;
+}
+
+void LinkRecorder::close() {
+  const std::lock_guard lock(mutex_);
+  if (pcap_) {
+    try {
+      pcap_->close();
+    } catch (const Error& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+    pcap_.reset();
+  }
+  if (stream_.is_open()) {
+    stream_.close();
+    if (!stream_ && error_.empty()) error_ = (folder_ / kStream).string() + ": cannot write (disk full?)";
+  }
+  if (!error_.empty()) throw IoError("recording " + folder_.string() + ": " + error_);
+}
+
+std::size_t LinkRecorder::datagrams() const {
+  const std::lock_guard lock(mutex_);
+  return datagrams_;
+}
+
+std::size_t LinkRecorder::frames() const {
+  const std::lock_guard lock(mutex_);
+  return frames_;
+}
+
+// One pass over a recording: datagrams and camera frames merged in time order into the assembler.
+struct LinkRecordingSource::Replay {
+  Replay(const std::filesystem::path& folder, const RobotProfile& profile, std::shared_ptr<const RigCalibration> rig,
+         bool decode_images)
+      : pcap(folder / kPcap, PcapReaderConfig{.ports = {profile.ports.lidar, profile.ports.position, profile.ports.nav}}),
+        stream_path((folder / kStream).string()), ports(profile.ports), decode(decode_images) {
+    stream.open(folder / kStream, std::ios::binary);  // absent: a recording without cameras
+    assembler.set_rig(std::move(rig));
+  }
+
+  std::optional<CameraFrame> next_camera() {
+    for (;;) {
+      if (std::optional<StreamFrame> f = reader.next()) {
+        if (f->type != StreamFrameType::kCameraJpeg) continue;
+        if (auto c = decode_camera_frame(f->payload, diagnostics, stream_path)) return c;
+        continue;
+      }
+      if (!stream.is_open() || !stream) return std::nullopt;
+      std::vector<std::byte> chunk(1 << 20);
+      stream.read(reinterpret_cast<char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
+      chunk.resize(static_cast<std::size_t>(stream.gcount()));
+      if (chunk.empty()) return std::nullopt;
+      reader.feed(chunk);
+    }
+  }
+
+  // The next batch, or nothing at the end of the recording.
+  std::optional<SensorBatch> next() {
+    while (ready.empty()) {
+      if (ended) return std::nullopt;
+      if (!datagram_loaded) {
+        if (const std::optional<UdpDatagram> d = pcap.next()) {
+          datagram.assign(d->payload.begin(), d->payload.end());
+          datagram_ns = d->capture_ns;
+          datagram_port = d->dst_port;
+          datagram_loaded = true;
+        }
+      }
+      if (!camera_loaded) {
+        try {
+          camera = next_camera();
+        } catch (const ParseError& e) {  // a damaged stream file: its later frames are lost
+          diagnostics.warn(WarningKind::kBadRecord, stream_path + ": " + e.what());
+          stream.close();
+          camera.reset();
+        }
+        camera_loaded = true;
+      }
+      const bool camera_first = camera && (!datagram_loaded || camera->stamp_ns <= datagram_ns);
+      if (camera_first) {
+        CameraImage image{.camera_index = camera->camera_index, .stamp_ns = camera->stamp_ns, .bgr = {}};
+        if (decode) {
+          const cv::Mat raw(1, static_cast<int>(camera->jpeg.size()), CV_8UC1, camera->jpeg.data());
+          image.bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+        }
+        if (decode && image.bgr.empty()) {
+          assembler.on_malformed_frame(std::max(now, camera->stamp_ns));
+        } else {
+          assembler.on_camera(std::move(image), camera->sequence, camera->jpeg.size(), std::max(now, camera->stamp_ns));
+        }
+        now = std::max(now, camera->stamp_ns);
+        camera_loaded = false;
+      } else if (datagram_loaded) {
+        now = std::max(now, datagram_ns);
+        if (datagram_port == ports.lidar) assembler.on_lidar(datagram, datagram_ns);
+        else if (datagram_port == ports.position) assembler.on_position(datagram, datagram_ns);
+        else if (datagram_port == ports.nav) assembler.on_nav(datagram, datagram_ns);
+        datagram_loaded = false;
+      } else {
+        ended = true;
+        now = std::numeric_limits<std::int64_t>::max() / 2;  // every waiting sweep goes
+      }
+      for (SensorBatch& b : assembler.poll(now)) ready.push_back(std::move(b));
+    }
+    SensorBatch b = std::move(ready.front());
+    ready.pop_front();
+    return b;
+  }
+
+  PcapReader pcap;
+  std::ifstream stream;
+  std::string stream_path;
+  LinkPorts ports;
+  bool decode;
+  RobotStreamReader reader;
+  LiveBatchAssembler assembler;
+  Diagnostics diagnostics;
+  std::deque<SensorBatch> ready;
+  std::vector<std::byte> datagram;
+  std::int64_t datagram_ns = 0;
+  std::uint16_t datagram_port = 0;
+  bool datagram_loaded = false;
+  std::optional<CameraFrame> camera;
+  bool camera_loaded = false;
+  bool ended = false;
+  std::int64_t now = std::numeric_limits<std::int64_t>::min();
+};
+
+LinkRecordingSource::LinkRecordingSource(const std::filesystem::path& folder)
+    : folder_(folder), profile_(read_robot_profile(folder / kProfile)),
+      rig_(std::make_shared<const RigCalibration>(profile_.rig())) {
+  Replay index(folder_, profile_, rig_, false);
+  while (std::optional<SensorBatch> b = index.next()) {
+    if (!stamps_.empty() && b->stamp_ns <= stamps_.back()) continue;  // as live: batches in time order
+    stamps_.push_back(b->stamp_ns);
+  }
+  diagnostics_.merge(index.diagnostics);
+  diagnostics_.merge(index.assembler.diagnostics());
+  if (stamps_.empty()) throw Error(folder.string() + ": no LiDAR sweep in the recording");
+}
+
+LinkRecordingSource::~LinkRecordingSource() = default;
+
+SensorBatch LinkRecordingSource::read(std::size_t i) {
+  if (i >= stamps_.size()) throw Error(folder_.string() + ": batch " + std::to_string(i) + " is past the end");
+  if (!replay_ || i < next_) {
+    replay_ = std::make_unique<Replay>(folder_, profile_, rig_, true);
+    next_ = 0;
+  }
+  for (;;) {
+    std::optional<SensorBatch> b = replay_->next();
+    if (!b) throw IoError(folder_.string() + ": batch " + std::to_string(i) + " is no longer where the index put it");
+    if (b->stamp_ns < stamps_[next_]) continue;  // out of time order: not in the index
+    if (next_++ == i) {
+      b->index = i;
+      return std::move(*b);
+    }
+  }
+}
+
+}  // namespace terrascope

@@ -1,0 +1,312 @@
+#include "sim/sim_robot.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <numbers>
+#include <thread>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/link/nav_datagram.hpp"
+#include "core/sensors/nmea.hpp"
+#include "core/link/robot_stream.hpp"
+#include "sim/sim_rig.hpp"
+#include "core/link/tcp_socket.hpp"
+#include "core/link/udp_socket.hpp"
+#include "core/sensors/velodyne_packet.hpp"
+
+namespace terrascope::sim {
+namespace {
+
+using Steady = std::chrono::steady_clock;
+constexpr std::int64_t kRestartPauseNs = 1'500'000'000;
+
+std::int64_t system_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// The position packet of a navigation sample, as a GPS-synchronised HDL-32E sends it: $GPRMC
+// with the course over ground (clockwise from north, at the sentence's 0.1°).
+std::array<std::byte, velodyne::kPositionPacketBytes> position_packet_of(const NavSample& nav, double speed_mps) {
+  RmcFix fix;
+  fix.utc_ns = nav.stamp_ns;
+  fix.valid = true;
+  fix.lat_deg = nav.lat_deg;
+  fix.lon_deg = nav.lon_deg;
+  fix.speed_mps = speed_mps;
+  const double course = std::round((450.0 - nav.yaw_rad * 180.0 / std::numbers::pi) * 10.0) / 10.0;
+  fix.course_deg = std::fmod(course, 360.0);
+  constexpr std::int64_t kHourNs = 3'600'000'000'000;
+  const auto us = static_cast<std::uint32_t>((nav.stamp_ns % kHourNs) / 1000);
+  return encode_position_packet(fix, us);
+}
+
+}  // namespace
+
+struct SimRobot::Impl {
+  SimRobotConfig config;
+  UdpSocket sender;
+  UdpSocket commands;
+  std::unique_ptr<TcpListener> listener;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> link_down{false};  // a restart or an outage: no stream connection
+  mutable std::mutex mutex;            // guards what follows
+  std::condition_variable wake;
+  std::deque<std::vector<std::byte>> frames;  // for the stream client
+  CommandGate gate;
+  std::int64_t last_accept_ns = 0;
+  SimRobotStats stats;
+  RobotProfile profile;
+
+  explicit Impl(SimRobotConfig c)
+      : config(std::move(c)),
+        commands(Endpoint{config.listen_host, config.ports.command}),
+        listener(std::make_unique<TcpListener>(Endpoint{config.listen_host, config.ports.stream})),
+        gate(config.command_key, [this] { return config.clock(); }) {}
+
+  void serve_commands() {
+    std::array<std::byte, 256> buffer{};
+    while (!stop.load()) {
+      const auto n = commands.receive(buffer, std::chrono::milliseconds(50));
+      if (!n) continue;
+      const std::lock_guard lock(mutex);
+      if (gate.accept(std::span(buffer).first(*n)) == CommandVerdict::kAccepted) last_accept_ns = config.clock();
+    }
+  }
+
+  void serve_stream() {
+    while (!stop.load()) {
+      if (link_down.load()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        continue;
+      }
+      std::unique_ptr<TcpConnection> client = listener->accept(std::chrono::milliseconds(100));
+      if (!client) continue;
+      {
+        const std::lock_guard lock(mutex);
+        ++stats.stream_clients;
+        frames.clear();  // a new client starts with the profile and what comes next
+      }
+      try {
+        client->write_all(encode_profile_frame(format_robot_profile(profile)), std::chrono::seconds(2));
+        while (!stop.load() && !link_down.load()) {
+          std::vector<std::byte> frame;
+          {
+            std::unique_lock lock(mutex);
+            wake.wait_for(lock, std::chrono::milliseconds(100), [&] { return stop.load() || !frames.empty(); });
+            if (frames.empty()) continue;
+            frame = std::move(frames.front());
+            frames.pop_front();
+          }
+          client->write_all(frame, std::chrono::seconds(2));
+        }
+      } catch (const IoError&) {
+        // The operator went away (or stopped reading): wait for the next one.
+      }
+    }
+  }
+
+  void queue_frame(std::vector<std::byte> frame) {
+    {
+      const std::lock_guard lock(mutex);
+      frames.push_back(std::move(frame));
+      while (frames.size() > 16) frames.pop_front();  // a slow client loses the oldest frames
+    }
+    wake.notify_one();
+  }
+
+  void send_udp(std::uint16_t port, std::span<const std::byte> datagram, LinkFaults& faults, std::int64_t t_ns) {
+    for (const auto& d : faults.offer(datagram, t_ns)) sender.send_to(Endpoint{config.operator_host, port}, d);
+  }
+
+  // Drives the vehicle by the gate's verdict, and notes dead-man stops.
+  void steer(Vehicle& vehicle, bool& driving) {
+    const std::lock_guard lock(mutex);
+    const std::optional<terrascope::DriveCommand> c = gate.current();
+    stats.commands = gate.counts();
+    if (c) {
+      if (config.drive == DriveMode::kCommands) vehicle.command({c->linear_mps, c->angular_radps});
+      driving = true;
+      return;
+    }
+    // No command to drive by: none yet, an emergency stop, or the dead man.
+    const bool emergency = gate.emergency_stopped();
+    if (driving) {
+      driving = false;
+      if (!emergency) {
+        ++stats.dead_man_stops;
+        stats.last_stop_delay_ms = static_cast<double>(config.clock() - last_accept_ns) * 1e-6;
+      }
+    }
+    if (config.drive == DriveMode::kCommands || emergency) vehicle.stop();
+  }
+};
+
+SimRobot::SimRobot(SimRobotConfig config) {
+  if (!config.clock) config.clock = system_now_ns;
+  impl_ = std::make_unique<Impl>(std::move(config));
+  RobotProfile& p = impl_->profile;
+  p.name = "terrascope-sim";
+  p.host = impl_->config.listen_host;
+  p.ports = impl_->config.ports;
+  p.command_key_file = impl_->config.command_key_file;
+  p.lidar_model = VelodyneModel::kHdl32e;
+  p.rig_imu = make_sim_rig(impl_->config.sim.rig);
+}
+
+SimRobot::~SimRobot() { stop(); }
+
+void SimRobot::stop() {
+  impl_->stop.store(true);
+  impl_->wake.notify_all();
+}
+
+RobotProfile SimRobot::profile() const { return impl_->profile; }
+
+SimRobotStats SimRobot::stats() const {
+  const std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+void SimRobot::run() {
+  Impl& m = *impl_;
+  std::thread commands([&] { m.serve_commands(); });
+  std::thread stream([&] { m.serve_stream(); });
+  // Each UDP stream has its own faults (reordering happens within a stream), seeded apart.
+  auto faults_for = [&](std::uint64_t index) {
+    LinkFaultConfig f = m.config.faults;
+    f.seed = m.config.faults.seed * 4 + index;
+    return LinkFaults(f);
+  };
+  LinkFaults lidar_faults = faults_for(0), nav_faults = faults_for(1), position_faults = faults_for(2);
+  const std::int64_t start_ns = m.config.clock();
+  const Steady::time_point start_steady = Steady::now();
+  const std::int64_t restart_at = m.config.restart_at_ns;
+  auto restarting = [&](std::int64_t t) { return restart_at >= 0 && t >= restart_at && t < restart_at + kRestartPauseNs; };
+  SimConfig sc = m.config.sim;
+  sc.start_stamp_ns = start_ns;
+  sc.nav_lookahead_s = 0.0;  // it drives by commands that have not come yet
+  SimSource sim(sc);
+  bool driving = false;
+  bool restarted = false;
+  if (m.config.drive == DriveMode::kCommands) sim.vehicle().park();
+  std::int64_t last_nav_ns = INT64_MIN;
+  std::vector<std::uint32_t> camera_sequence(sim.rig()->cameras.size(), 0);
+  std::uint64_t nav_sequence = 0;
+  for (std::size_t i = 0; i < sim.size() && !m.stop.load(); ++i) {
+    m.steer(sim.vehicle(), driving);
+    const SensorBatch batch = sim.read(i);
+    // Everything the batch sends, in time order.
+    struct Item {
+      std::int64_t stamp_ns;
+      int kind;  // 0 packet, 1 nav, 2 position, 3 camera
+      std::size_t index;
+    };
+    std::vector<Item> items;
+    for (std::size_t k = 0; k < sim.packets().size(); ++k) items.push_back({sim.packets()[k].stamp_ns, 0, k});
+    for (std::size_t k = 0; k < batch.nav.size(); ++k) {
+      if (batch.nav[k].stamp_ns > last_nav_ns) items.push_back({batch.nav[k].stamp_ns, 1, k});
+    }
+    if (!batch.nav.empty()) items.push_back({batch.stamp_ns, 2, 0});
+    for (std::size_t k = 0; k < batch.images.size(); ++k) items.push_back({batch.images[k].stamp_ns, 3, k});
+    std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.stamp_ns < b.stamp_ns; });
+    for (const Item& item : items) {
+      const std::int64_t t = item.stamp_ns - start_ns;  // stream time
+      const auto due = start_steady + std::chrono::nanoseconds(t + m.config.faults.delay_ns);
+      const auto now = Steady::now();
+      if (due > now) {
+        std::this_thread::sleep_until(due);
+      } else {
+        const std::lock_guard lock(m.mutex);
+        m.stats.late_ms_max = std::max(m.stats.late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
+      }
+      if (item.kind == 1) last_nav_ns = batch.nav[item.index].stamp_ns;
+      // A restart: the robot's software is down for a while (the vehicle drives on), then
+      // comes back with its counters from zero and its stream listening anew.
+      if (restarting(t)) {
+        m.link_down.store(true);
+        if (!restarted) {
+          restarted = true;
+          const std::lock_guard lock(m.mutex);
+          ++m.stats.restarts;
+        }
+        nav_sequence = 0;
+        std::fill(camera_sequence.begin(), camera_sequence.end(), 0U);
+        continue;
+      }
+      m.link_down.store(lidar_faults.in_outage(t));
+      switch (item.kind) {
+        case 0:
+          m.send_udp(m.config.ports.lidar, sim.packets()[item.index].payload, lidar_faults, t);
+          break;
+        case 1: {
+          NavDatagram d;
+          d.sequence = nav_sequence++;
+          d.sample = batch.nav[item.index];
+          d.position_sigma_m = {0.02F, 0.02F, 0.04F};
+          d.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
+          m.send_udp(m.config.ports.nav, encode_nav_datagram(d), nav_faults, t);
+          {
+            const std::lock_guard lock(m.mutex);
+            ++m.stats.nav_datagrams;
+          }
+          m.steer(sim.vehicle(), driving);  // 100 Hz: the dead man acts within 10 ms
+          break;
+        }
+        case 2: {
+          const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
+            return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
+          });
+          m.send_udp(m.config.ports.position, position_packet_of(*nearest, sim.vehicle().speed_mps()), position_faults, t);
+          const std::lock_guard lock(m.mutex);
+          ++m.stats.position_packets;
+          break;
+        }
+        default: {
+          if (lidar_faults.in_outage(t)) break;
+          const CameraImage& image = batch.images[item.index];
+          std::vector<std::uint8_t> jpeg;
+          cv::imencode(".jpg", image.bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, m.config.jpeg_quality});
+          CameraFrame f;
+          f.camera_index = image.camera_index;
+          f.sequence = camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
+          f.stamp_ns = image.stamp_ns;
+          f.jpeg.resize(jpeg.size());
+          std::memcpy(f.jpeg.data(), jpeg.data(), jpeg.size());
+          m.queue_frame(encode_camera_frame(f));
+          const std::lock_guard lock(m.mutex);
+          ++m.stats.camera_frames;
+          break;
+        }
+      }
+    }
+    if (i % 5 == 4 && !m.link_down.load()) {  // twice a second: what the gate made of the commands
+      RobotStatus status;
+      {
+        const std::lock_guard lock(m.mutex);
+        const CommandGateCounts& c = m.gate.counts();
+        status = {.accepted = c.accepted, .malformed = c.malformed, .forged = c.forged, .replayed = c.replayed,
+                  .out_of_order = c.out_of_order, .stale = c.stale,
+                  .dead_man_stops = static_cast<std::uint32_t>(m.stats.dead_man_stops),
+                  .emergency_stopped = m.gate.emergency_stopped(), .driving = driving,
+                  .speed_mps = static_cast<float>(sim.vehicle().speed_mps())};
+      }
+      m.queue_frame(encode_status_frame(status));
+    }
+    const std::lock_guard lock(m.mutex);
+    ++m.stats.batches;
+    m.stats.packets += sim.packets().size();
+        m.stats.faults = lidar_faults.counts();
+    m.stats.speed_mps = sim.vehicle().speed_mps();
+  }
+  m.stop.store(true);
+  m.wake.notify_all();
+  commands.join();
+  stream.join();
+}
+
+}  // namespace terrascope::sim

@@ -1,0 +1,75 @@
+#pragma once
+// The simulated robot on a real link (terrascope-sim serve; the GUI's embedded default): it
+// drives the simulated world and sends what its sensors see to the operator exactly as a robot
+// would (docs/robot-link.md) — Velodyne data and position packets and navigation datagrams on
+// UDP, its profile and JPEG camera frames on the TCP stream it listens on — paced to their
+// times, and it drives by the authenticated commands it receives (CommandGate: dead man,
+// emergency stop). Faults can be injected into what it sends.
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "core/link/drive_command.hpp"
+#include "core/link/link_faults.hpp"
+#include "core/link/robot_profile.hpp"
+#include "sim/sim_source.hpp"
+
+namespace terrascope::sim {
+
+enum class DriveMode : std::uint8_t {
+  kRoute,     // follows the world's route (an autopilot); an emergency stop still halts it
+  kCommands,  // stands until commanded, stops on the dead man
+};
+
+struct SimRobotConfig {
+  SimConfig sim;  // the drive; its start time is set from the clock when run() starts
+  DriveMode drive = DriveMode::kCommands;
+  std::string operator_host = "127.0.0.1";  // where the UDP streams go
+  std::string listen_host = "127.0.0.1";    // where the stream and the command port listen
+  LinkPorts ports;
+  std::vector<std::uint8_t> command_key;  // the pre-shared key (ConfigError when empty)
+  std::string command_key_file;           // named in the profile it sends
+  LinkFaultConfig faults;
+  // Drive time of a restart: the robot's software is down 1.5 s (nothing sent, the stream
+  // closed; the vehicle drives on), then it comes back, its sequence numbers from 0. -1: none.
+  std::int64_t restart_at_ns = -1;
+  int jpeg_quality = 90;
+  std::function<std::int64_t()> clock;    // real-time clock (ns since the epoch); the system's by default
+};
+
+struct SimRobotStats {
+  std::size_t batches = 0, packets = 0, position_packets = 0, nav_datagrams = 0, camera_frames = 0;
+  std::size_t stream_clients = 0, restarts = 0;
+  LinkFaultCounts faults;  // of the LiDAR stream
+  CommandGateCounts commands;
+  std::size_t dead_man_stops = 0;
+  double last_stop_delay_ms = 0.0;  // from the last valid command to the stop, at the last dead-man stop
+  double late_ms_max = 0.0;         // how far behind its times the robot sent (simulation slower than real time)
+  double speed_mps = 0.0;
+};
+
+class SimRobot {
+ public:
+  // Binds the command port and the stream's listener: IoError naming the port when one is taken.
+  // ConfigError without a command key or with fault probabilities out of range.
+  explicit SimRobot(SimRobotConfig config);
+  ~SimRobot();
+  SimRobot(const SimRobot&) = delete;
+  SimRobot& operator=(const SimRobot&) = delete;
+
+  void run();   // serves until the drive ends or stop()
+  void stop();  // from any thread
+  SimRobotStats stats() const;
+  RobotProfile profile() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace terrascope::sim

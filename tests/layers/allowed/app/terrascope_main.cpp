@@ -1,0 +1,2 @@
+#include "sim/drives.hpp"
+#include "ui/main_window.hpp"

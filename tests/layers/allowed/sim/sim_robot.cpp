@@ -1,0 +1,2 @@
+#include "core/link/robot_stream.hpp"
+#include "sim/world.hpp"

@@ -1,0 +1,4 @@
+#include <QWidget>
+#include <vtkActor.h>
+#include <GL/gl.h>
+#include <vector>

@@ -1,0 +1,2 @@
+#include "core/terrain/ground_mesh.hpp"
+#include "core/store/map_store.hpp"

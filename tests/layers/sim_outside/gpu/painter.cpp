@@ -1,0 +1,2 @@
+#include <epoxy/gl.h>
+#include "sim/world.hpp"
