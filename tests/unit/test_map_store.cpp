@@ -12,8 +12,11 @@
 #include <fstream>
 #include <random>
 
+#include <tuple>
+
 #include <gtest/gtest.h>
 
+#include "core/store/map_grid.hpp"
 #include "core/store/map_store.hpp"
 #include "core/store/store_codec.hpp"
 #include "core/store/terrain_at_time.hpp"
@@ -488,6 +491,42 @@ TEST(MapStore, AFullDiskFailsTheBatchAndKeepsEveryCommittedOne) {
   EXPECT_EQ(store.next_batch_index(), committed + 1);
   EXPECT_TRUE(store.verify().ok());
   EXPECT_EQ(store.info().batches, committed + 1);
+}
+
+// The grid a map was made with: stored as text, read back as the same number; what is not a
+// grid (no number, out of range, voxel and cell disagreeing) is a StoreError naming the map.
+TEST(MapStore, TheGridIsStoredAndWhatIsNoGridIsRefused) {
+  const fs::path path = temp_map("grid.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    EXPECT_FALSE(stored_grid(store).has_value());
+    store_grid(store, GridConfig{.voxel_size_m = 0.05});
+    EXPECT_EQ(store.meta("voxel_size_m"), "0.05");
+    EXPECT_EQ(store.meta("cell_size_m"), "0.05");
+    ASSERT_TRUE(stored_grid(store).has_value());
+    EXPECT_EQ(stored_grid(store)->voxel_size_m, 0.05);
+    EXPECT_EQ(stored_mesh_config(store).cell_size_m, 0.05);
+  }
+  for (const auto& [voxel, cell, words] :
+       {std::tuple<const char*, const char*, const char*>{"abc", "0.1", "its voxel_size_m 'abc' is not a size in metres"},
+        {"0.1", "-1", "its cell_size_m '-1' is not a size in metres"},
+        {"1e300", "1e300", "is not a size in metres"},
+        {"0.1 0.2", "0.1", "is not a size in metres"},
+        {"0.1", "0.2", "its voxel and cell sizes disagree (0.1 m, 0.2 m)"}}) {
+    {
+      MapStore store(path, MapOpen::kWrite);
+      store.set_meta("voxel_size_m", voxel);
+      store.set_meta("cell_size_m", cell);
+    }
+    const MapStore store(path, MapOpen::kView);
+    try {
+      (void)stored_grid(store);
+      ADD_FAILURE() << voxel << " / " << cell << " read as a grid";
+    } catch (const StoreError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
