@@ -35,9 +35,10 @@ void add_enum_option(CLI::App& cmd, const std::string& flag, Enum& value, const 
 }
 
 inline void add_attitude_smoothing_option(CLI::App& cmd, AttitudeSmoothing& value) {
-  add_enum_option(cmd, "--attitude-smoothing", value,
-                  {{"off", AttitudeSmoothing::kOff}, {"tilt", AttitudeSmoothing::kTilt}, {"full", AttitudeSmoothing::kFull}},
-                  "Smooth the navigation's attitude: off, tilt (roll and pitch, the default) or full (heading too)");
+  add_enum_option(
+      cmd, "--attitude-smoothing", value,
+      {{"off", AttitudeSmoothing::kOff}, {"tilt", AttitudeSmoothing::kTilt}, {"full", AttitudeSmoothing::kFull}},
+      "Smooth the navigation's attitude: off, tilt (roll and pitch, the default) or full (heading too)");
 }
 
 inline void add_ground_method_option(CLI::App& cmd, GroundMethod& value) {
@@ -52,7 +53,8 @@ inline void add_texture_codec_option(CLI::App& cmd, TextureCodec& value) {
 }
 
 // `--texture`: all four painters (cpu, gl, auto, off), or without `off` where a painter is needed.
-inline void add_texture_option(CLI::App& cmd, gpu::TextureBackend& value, const std::string& help, bool with_off = true) {
+inline void add_texture_option(CLI::App& cmd, gpu::TextureBackend& value, const std::string& help,
+                               bool with_off = true) {
   std::map<std::string, gpu::TextureBackend> names = gpu::texture_backend_names();
   if (!with_off) names.erase("off");
   add_enum_option(cmd, "--texture", value, names, help);

@@ -1,4 +1,5 @@
-// terrascope-cli: the headless tool (registration now; build, export and info later).
+// terrascope-cli: the headless tool — register, build, live, the map commands (info, verify,
+// export), the evaluations and gl-info.
 
 #include <cstdio>
 #include <iostream>
@@ -6,11 +7,12 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli_build.hpp"
-#include "app/cli_map.hpp"
 #include "app/cli_eval_ground.hpp"
 #include "app/cli_eval_texture.hpp"
 #include "app/cli_live.hpp"
+#include "app/cli_map.hpp"
 #include "app/cli_register.hpp"
+#include "app/program_main.hpp"
 #include "core/base/allocator_tuning.hpp"
 #include "core/base/error.hpp"
 #include "gpu/headless_gl_context.hpp"
@@ -30,7 +32,7 @@ int run_gl_info() {
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
-  CLI::App app{"Terrascope headless tool"};
+  CLI::App app{"Terrascope headless tool", "terrascope-cli"};
   app.require_subcommand(1);
   terrascope::cli::RegisterArgs register_args;
   terrascope::cli::add_register_command(app, register_args);
@@ -45,9 +47,9 @@ int main(int argc, char** argv) {
   terrascope::cli::MapCommands map_commands;
   terrascope::cli::add_map_commands(app, map_commands);
   CLI::App* gl_info = app.add_subcommand("gl-info", "Create the headless GL compute context and print its version");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = terrascope::cli::parse_command_line(app, argc, argv)) return *code;
 
-  try {
+  return terrascope::cli::run_reporting([&] {
     if (app.got_subcommand("register")) return terrascope::cli::run_register(register_args);
     if (app.got_subcommand("build")) return terrascope::cli::run_build(build_args);
     if (app.got_subcommand("eval-ground")) return terrascope::cli::run_eval_ground(eval_ground_args);
@@ -57,12 +59,6 @@ int main(int argc, char** argv) {
     if (app.got_subcommand(map_commands.info_cmd)) return terrascope::cli::run_info(map_commands.info);
     if (app.got_subcommand(map_commands.verify_cmd)) return terrascope::cli::run_verify(map_commands.verify);
     if (app.got_subcommand(map_commands.export_cmd)) return terrascope::cli::run_export(map_commands.exported);
-  } catch (const terrascope::Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "internal error: " << e.what() << "\n";
-    return 3;
-  }
-  return 0;
+    return terrascope::cli::kExitOk;
+  });
 }

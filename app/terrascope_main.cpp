@@ -5,26 +5,27 @@
 // the end (and optionally scrub back to --seek) — or, live, run --live-seconds — save the
 // window as a PNG and quit.
 
-#include <cstdio>
-
-#include <CLI/CLI.hpp>
 #include <QApplication>
 #include <QScreen>
 #include <QString>
 #include <QTimer>
-
+#include <cstdio>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
+#include "app/cli_enum_options.hpp"
+#include "app/program_main.hpp"
 #include "core/base/allocator_tuning.hpp"
 #include "core/pipeline/source_registry.hpp"
-#include "app/cli_enum_options.hpp"
 #include "ui/main_window.hpp"
 #include "ui/vtk_view_widget.hpp"
 
 namespace {
 
 void print_shown(const terrascope::ui::MainWindow& w) {
-  std::printf("shown: batch %lld  voxels %zu\n", static_cast<long long>(w.shown_batch().value_or(-1)), w.shown_voxels());
+  std::printf("shown: batch %lld  voxels %zu\n", static_cast<long long>(w.shown_batch().value_or(-1)),
+              w.shown_voxels());
   std::fflush(stdout);
 }
 
@@ -32,7 +33,7 @@ void print_shown(const terrascope::ui::MainWindow& w) {
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
-  CLI::App app{"Terrascope: live photo-textured terrain for robot operators"};
+  CLI::App app{"Terrascope: live photo-textured terrain for robot operators", "terrascope"};
   std::string input, screenshot;
   terrascope::gpu::TextureBackend texture = terrascope::gpu::TextureBackend::kAuto;
   double sim_seconds = 120.0, speed = 1.0, seek_s = -1.0;
@@ -54,72 +55,73 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera, "View: chase, top or orbit")->check(CLI::IsMember({"chase", "top", "orbit"}));
   app.add_option("--coloring", coloring, "Ground: texture, colormesh, height or class")
       ->check(CLI::IsMember({"texture", "colormesh", "height", "class"}));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = terrascope::cli::parse_command_line(app, argc, argv)) return *code;
+  return terrascope::cli::run_reporting([&] {
+    terrascope::ui::VtkViewWidget::set_default_surface_format();
+    QApplication qapp(argc, argv);
+    QApplication::setOrganizationName(QStringLiteral("Terrascope"));
+    QApplication::setApplicationName(QStringLiteral("terrascope"));
+    terrascope::ui::MainWindow window;
+    window.quiet_errors = !screenshot.empty();
+    if (!camera.empty()) {
+      window.scene()->set_camera_mode(camera == "top"     ? terrascope::ui::CameraMode::kTop
+                                      : camera == "orbit" ? terrascope::ui::CameraMode::kOrbit
+                                                          : terrascope::ui::CameraMode::kChase);
+    }
+    if (!coloring.empty()) {
+      using terrascope::ui::GroundColoring;
+      window.scene()->set_coloring(coloring == "colormesh" ? GroundColoring::kColorMesh
+                                   : coloring == "height"  ? GroundColoring::kHeight
+                                   : coloring == "class"   ? GroundColoring::kClass
+                                                           : GroundColoring::kTexture);
+    }
+    window.show();
 
-  terrascope::ui::VtkViewWidget::set_default_surface_format();
-  QApplication qapp(argc, argv);
-  QApplication::setOrganizationName(QStringLiteral("Terrascope"));
-  QApplication::setApplicationName(QStringLiteral("terrascope"));
-  terrascope::ui::MainWindow window;
-  window.quiet_errors = !screenshot.empty();
-  if (!camera.empty()) {
-    window.scene()->set_camera_mode(camera == "top"     ? terrascope::ui::CameraMode::kTop
-                                    : camera == "orbit" ? terrascope::ui::CameraMode::kOrbit
-                                                        : terrascope::ui::CameraMode::kChase);
-  }
-  if (!coloring.empty()) {
-    using terrascope::ui::GroundColoring;
-    window.scene()->set_coloring(coloring == "colormesh" ? GroundColoring::kColorMesh
-                                 : coloring == "height"  ? GroundColoring::kHeight
-                                 : coloring == "class"   ? GroundColoring::kClass
-                                                         : GroundColoring::kTexture);
-  }
-  window.show();
-
-  const terrascope::ui::OpenOptions options{.texture = texture, .speed = speed, .autoplay = true};
-  if (!screenshot.empty()) {
-    auto save = [&window, screenshot] {
-      QTimer::singleShot(300, &window, [&window, screenshot] {  // let the last frame draw
-        const bool ok = window.grab().save(QString::fromStdString(screenshot));
+    const terrascope::ui::OpenOptions options{.texture = texture, .speed = speed, .autoplay = true};
+    if (!screenshot.empty()) {
+      auto save = [&window, screenshot] {
+        QTimer::singleShot(300, &window, [&window, screenshot] {  // let the last frame draw
+          const bool ok = window.grab().save(QString::fromStdString(screenshot));
+          print_shown(window);
+          if (!ok) std::fprintf(stderr, "terrascope: cannot write %s\n", screenshot.c_str());
+          QApplication::exit(ok ? 0 : 1);
+        });
+      };
+      QObject::connect(&window, &terrascope::ui::MainWindow::playback_finished, &window, [&window, seek_s, save] {
         print_shown(window);
-        if (!ok) std::fprintf(stderr, "terrascope: cannot write %s\n", screenshot.c_str());
-        QApplication::exit(ok ? 0 : 1);
+        if (seek_s >= 0.0) {
+          window.seek_seconds(seek_s);
+        } else {
+          save();
+        }
       });
-    };
-    QObject::connect(&window, &terrascope::ui::MainWindow::playback_finished, &window, [&window, seek_s, save] {
-      print_shown(window);
-      if (seek_s >= 0.0) {
-        window.seek_seconds(seek_s);
-      } else {
-        save();
-      }
-    });
-    QObject::connect(&window, &terrascope::ui::MainWindow::error_reported, &window, [] { QApplication::exit(1); });
-    QObject::connect(&window, &terrascope::ui::MainWindow::past_shown, &window, [save, seek_s] {
-      if (seek_s >= 0.0) save();
-    });
-  }
-  bool ok = true;
-  const bool live = input.empty() && sim_option->count() == 0;
-  if (live && !screenshot.empty()) {
-    QTimer::singleShot(static_cast<int>(live_seconds * 1000), &window, [&window, screenshot] {
-      const bool saved = window.grab().save(QString::fromStdString(screenshot));
-      print_shown(window);
-      QApplication::exit(saved ? 0 : 1);
-    });
-  }
-  if (live) {
-    terrascope::ui::RobotConnectionOptions o;
-    o.simulated = connect_option->count() == 0;
-    if (!o.simulated) o.host = connect_host;
-    o.profile = profile;
-    o.key_file = key;
-    ok = window.connect_robot(o);
-  } else if (input.empty()) {
-    window.open_simulator(sim_seconds, options);
-  } else {
-    ok = window.open_log(QString::fromStdString(input), options);
-  }
-  if (!ok && !screenshot.empty()) return 1;
-  return QApplication::exec();
+      QObject::connect(&window, &terrascope::ui::MainWindow::error_reported, &window, [] { QApplication::exit(1); });
+      QObject::connect(&window, &terrascope::ui::MainWindow::past_shown, &window, [save, seek_s] {
+        if (seek_s >= 0.0) save();
+      });
+    }
+    bool ok = true;
+    const bool live = input.empty() && sim_option->count() == 0;
+    if (live && !screenshot.empty()) {
+      QTimer::singleShot(static_cast<int>(live_seconds * 1000), &window, [&window, screenshot] {
+        const bool saved = window.grab().save(QString::fromStdString(screenshot));
+        print_shown(window);
+        QApplication::exit(saved ? 0 : 1);
+      });
+    }
+    if (live) {
+      terrascope::ui::RobotConnectionOptions o;
+      o.simulated = connect_option->count() == 0;
+      if (!o.simulated) o.host = connect_host;
+      o.profile = profile;
+      o.key_file = key;
+      ok = window.connect_robot(o);
+    } else if (input.empty()) {
+      window.open_simulator(sim_seconds, options);
+    } else {
+      ok = window.open_log(QString::fromStdString(input), options);
+    }
+    if (!ok && !screenshot.empty()) return terrascope::cli::kExitFailed;
+    return QApplication::exec();
+  });
 }

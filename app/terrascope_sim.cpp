@@ -3,39 +3,43 @@
 // the robot on the network (docs/robot-link.md), with fault injection; `replay` sends a real
 // capture's packets at their recorded timing.
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
-#include <csignal>
-#include <thread>
 #include <chrono>
-#include <cmath>
-#include <cstdlib>
-#include <cstdio>
-#include <filesystem>
 #include <climits>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <optional>
-#include <vector>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "app/program_main.hpp"
 #include "core/base/allocator_tuning.hpp"
 #include "core/base/error.hpp"
 #include "core/link/drive_command.hpp"
-#include "core/logs/kitti_raw_writer.hpp"
-#include "core/link/robot_profile.hpp"
 #include "core/link/link_faults.hpp"
+#include "core/link/robot_profile.hpp"
+#include "core/link/udp_socket.hpp"
+#include "core/logs/kitti_raw_writer.hpp"
 #include "core/logs/pcap_reader.hpp"
 #include "core/logs/pcap_writer.hpp"
-#include "core/link/udp_socket.hpp"
 #include "core/sensors/velodyne_packet.hpp"
 #include "sim/route.hpp"
-#include "sim/sim_source.hpp"
 #include "sim/sim_camera.hpp"
-#include "sim/sim_robot.hpp"
 #include "sim/sim_rig.hpp"
+#include "sim/sim_robot.hpp"
+#include "sim/sim_source.hpp"
 #include "sim/vehicle.hpp"
 #include "sim/world.hpp"
 
@@ -43,6 +47,13 @@ namespace {
 
 int run_snapshot(double t_s, const std::string& out_dir, std::uint64_t seed) {
   using Clock = std::chrono::steady_clock;
+  // The folder first: a file in its place or a folder one may not write ends the run before the
+  // world is built, with the reason.
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw terrascope::IoError(out_dir + ": cannot create the output folder: " + ec.message());
+  if (!std::filesystem::is_directory(out_dir)) throw terrascope::IoError(out_dir + ": not a folder");
+  if (::access(out_dir.c_str(), W_OK) != 0) throw terrascope::IoError(out_dir + ": cannot write: " + std::strerror(errno));
   const auto t0 = Clock::now();
   terrascope::sim::World world(terrascope::sim::WorldConfig{.seed = seed});
   const auto t1 = Clock::now();
@@ -55,7 +66,6 @@ int run_snapshot(double t_s, const std::string& out_dir, std::uint64_t seed) {
   vehicle.advance_to(t_ns);
   const auto rig = terrascope::sim::make_sim_rig();
   const Eigen::Isometry3d T_world_lidar = vehicle.T_world_imu(t_ns) * rig.T_imu_lidar;
-  std::filesystem::create_directories(out_dir);
   for (const auto& cam : rig.cameras) {
     const auto r0 = Clock::now();
     const cv::Mat image = terrascope::sim::render_camera(world, cam, T_world_lidar);
@@ -135,11 +145,11 @@ int run_record(const RecordArgs& args) {
   }
   if (pcap) pcap->close();
   const double wall = std::chrono::duration<double>(Clock::now() - t1).count();
-  std::printf("recorded %.1f s to %s in %.1f s (%.2fx real time; world built in %.1f s): %zu sweeps, %zu packets, "
-              "%zu images, %zu oxts records\n",
-              args.seconds, args.out_dir.c_str(), wall, args.seconds / wall,
-              std::chrono::duration<double>(t1 - t0).count(), writer.sweeps(), packets, writer.images(),
-              writer.nav_records());
+  std::printf(
+      "recorded %.1f s to %s in %.1f s (%.2fx real time; world built in %.1f s): %zu sweeps, %zu packets, "
+      "%zu images, %zu oxts records\n",
+      args.seconds, args.out_dir.c_str(), wall, args.seconds / wall, std::chrono::duration<double>(t1 - t0).count(),
+      writer.sweeps(), packets, writer.images(), writer.nav_records());
   if (pcap) std::printf("wrote %zu packets to %s\n", pcap->datagrams_written(), args.pcap_path.c_str());
   return 0;
 }
@@ -197,10 +207,11 @@ int run_serve(const ServeArgs& args) {
     terrascope::write_robot_profile(robot.profile(), args.profile_path);
     std::printf("wrote the robot profile to %s\n", args.profile_path.c_str());
   }
-  std::printf("serving on %s (stream tcp %u, commands udp %u) to %s (lidar %u, position %u, navigation %u); "
-              "driving by %s\n",
-              args.listen_host.c_str(), args.ports.stream, args.ports.command, args.operator_host.c_str(),
-              args.ports.lidar, args.ports.position, args.ports.nav, args.drive.c_str());
+  std::printf(
+      "serving on %s (stream tcp %u, commands udp %u) to %s (lidar %u, position %u, navigation %u); "
+      "driving by %s\n",
+      args.listen_host.c_str(), args.ports.stream, args.ports.command, args.operator_host.c_str(), args.ports.lidar,
+      args.ports.position, args.ports.nav, args.drive.c_str());
   std::fflush(stdout);
   g_serving.store(&robot);
   std::signal(SIGINT, [](int) {
@@ -215,13 +226,13 @@ int run_serve(const ServeArgs& args) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       if (tick % 50 != 0) continue;
       const sim::SimRobotStats s = robot.stats();
-      std::printf("  %.1f s served: %zu packets, %zu navigation, %zu camera frames; %zu stream clients; commands "
-                  "%zu accepted, %zu refused; %.1f m/s; late by at most %.0f ms\n",
-                  static_cast<double>(s.batches) / 10.0, s.packets, s.nav_datagrams, s.camera_frames,
-                  s.stream_clients, s.commands.accepted,
-                  s.commands.malformed + s.commands.forged + s.commands.replayed + s.commands.out_of_order +
-                      s.commands.stale,
-                  s.speed_mps, s.late_ms_max);
+      std::printf(
+          "  %.1f s served: %zu packets, %zu navigation, %zu camera frames; %zu stream clients; commands "
+          "%zu accepted, %zu refused; %.1f m/s; late by at most %.0f ms\n",
+          static_cast<double>(s.batches) / 10.0, s.packets, s.nav_datagrams, s.camera_frames, s.stream_clients,
+          s.commands.accepted,
+          s.commands.malformed + s.commands.forged + s.commands.replayed + s.commands.out_of_order + s.commands.stale,
+          s.speed_mps, s.late_ms_max);
       std::fflush(stdout);
     }
   });
@@ -230,15 +241,16 @@ int run_serve(const ServeArgs& args) {
   done.store(true);
   progress.join();
   const sim::SimRobotStats s = robot.stats();
-  std::printf("served %.1f s: %zu batches, %zu packets, %zu position packets, %zu navigation datagrams, %zu camera "
-              "frames, %zu restarts\n"
-              "faults: %zu offered, %zu sent, %zu lost, %zu reordered, %zu duplicated, %zu in the outage\n"
-              "commands: %zu accepted, %zu malformed, %zu forged, %zu replayed, %zu out of order, %zu stale; "
-              "%zu dead-man stops (last %.0f ms after the last valid command)\n",
-              static_cast<double>(s.batches) / 10.0, s.batches, s.packets, s.position_packets, s.nav_datagrams,
-              s.camera_frames, s.restarts, s.faults.offered, s.faults.sent, s.faults.lost, s.faults.reordered,
-              s.faults.duplicated, s.faults.in_outage, s.commands.accepted, s.commands.malformed, s.commands.forged,
-              s.commands.replayed, s.commands.out_of_order, s.commands.stale, s.dead_man_stops, s.last_stop_delay_ms);
+  std::printf(
+      "served %.1f s: %zu batches, %zu packets, %zu position packets, %zu navigation datagrams, %zu camera "
+      "frames, %zu restarts\n"
+      "faults: %zu offered, %zu sent, %zu lost, %zu reordered, %zu duplicated, %zu in the outage\n"
+      "commands: %zu accepted, %zu malformed, %zu forged, %zu replayed, %zu out of order, %zu stale; "
+      "%zu dead-man stops (last %.0f ms after the last valid command)\n",
+      static_cast<double>(s.batches) / 10.0, s.batches, s.packets, s.position_packets, s.nav_datagrams, s.camera_frames,
+      s.restarts, s.faults.offered, s.faults.sent, s.faults.lost, s.faults.reordered, s.faults.duplicated,
+      s.faults.in_outage, s.commands.accepted, s.commands.malformed, s.commands.forged, s.commands.replayed,
+      s.commands.out_of_order, s.commands.stale, s.dead_man_stops, s.last_stop_delay_ms);
   return 0;
 }
 
@@ -257,7 +269,8 @@ int run_replay(const ReplayArgs& args) {
   using Steady = std::chrono::steady_clock;
   terrascope::PcapReader reader(args.capture);
   terrascope::UdpSocket sender;
-  terrascope::LinkFaultConfig fc{.loss = args.loss, .reorder = args.reorder, .duplicate = args.duplicate, .seed = args.seed};
+  terrascope::LinkFaultConfig fc{
+      .loss = args.loss, .reorder = args.reorder, .duplicate = args.duplicate, .seed = args.seed};
   terrascope::LinkFaults data_faults(fc), position_faults(fc);
   std::optional<std::int64_t> first_ns;
   const Steady::time_point start = Steady::now();
@@ -280,13 +293,13 @@ int run_replay(const ReplayArgs& args) {
     }
     ++(is_data ? data : position);
   }
-  std::printf("replayed %s: %zu data and %zu position packets over %.1f s (%.2fx), %zu datagrams sent; late by at "
-              "most %.0f ms; faults: %zu lost, %zu reordered, %zu duplicated\n",
-              args.capture.c_str(), data, position,
-              std::chrono::duration<double>(Steady::now() - start).count(), args.speed, sent, late_ms_max,
-              data_faults.counts().lost + position_faults.counts().lost,
-              data_faults.counts().reordered + position_faults.counts().reordered,
-              data_faults.counts().duplicated + position_faults.counts().duplicated);
+  std::printf(
+      "replayed %s: %zu data and %zu position packets over %.1f s (%.2fx), %zu datagrams sent; late by at "
+      "most %.0f ms; faults: %zu lost, %zu reordered, %zu duplicated\n",
+      args.capture.c_str(), data, position, std::chrono::duration<double>(Steady::now() - start).count(), args.speed,
+      sent, late_ms_max, data_faults.counts().lost + position_faults.counts().lost,
+      data_faults.counts().reordered + position_faults.counts().reordered,
+      data_faults.counts().duplicated + position_faults.counts().duplicated);
   return 0;
 }
 
@@ -294,7 +307,7 @@ int run_replay(const ReplayArgs& args) {
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
-  CLI::App app{"Terrascope simulated robot"};
+  CLI::App app{"Terrascope simulated robot", "terrascope-sim"};
   app.require_subcommand(1);
   double t_s = 10.0;
   std::string out_dir = "snapshot";
@@ -311,8 +324,9 @@ int main(int argc, char** argv) {
   record->add_option("--camera-rate", rec.camera_rate_hz, "Frames per second of each camera (0: no images)")
       ->check(CLI::NonNegativeNumber);
   record->add_option("--seed", rec.seed, "World and noise seed");
-  record->add_option("--nav-glitches", rec.glitches_per_min,
-                     "GPS/IMU glitches per minute (jumps, dropouts and attitude spikes in equal parts)")
+  record
+      ->add_option("--nav-glitches", rec.glitches_per_min,
+                   "GPS/IMU glitches per minute (jumps, dropouts and attitude spikes in equal parts)")
       ->check(CLI::NonNegativeNumber);
   ServeArgs serve_args;
   CLI::App* serve = app.add_subcommand("serve", "Be a robot on the network: stream the sensors, drive by commands");
@@ -331,7 +345,8 @@ int main(int argc, char** argv) {
   serve->add_option("--nav-port", serve_args.ports.nav, "Navigation datagrams (UDP)");
   serve->add_option("--stream-port", serve_args.ports.stream, "Profile and camera frames (TCP, listening)");
   serve->add_option("--command-port", serve_args.ports.command, "Drive commands (UDP, listening)");
-  serve->add_option("--loss", serve_args.loss, "Fault: fraction of datagrams lost (0–0.3)")->check(CLI::Range(0.0, 0.3));
+  serve->add_option("--loss", serve_args.loss, "Fault: fraction of datagrams lost (0–0.3)")
+      ->check(CLI::Range(0.0, 0.3));
   serve->add_option("--reorder", serve_args.reorder, "Fault: fraction of datagrams sent after the next")
       ->check(CLI::Range(0.0, 1.0));
   serve->add_option("--duplicate", serve_args.duplicate, "Fault: fraction of datagrams sent twice")
@@ -341,8 +356,9 @@ int main(int argc, char** argv) {
   serve->add_option("--outage-at", serve_args.outage_at_s, "Fault: the link goes down at this drive time (s)")
       ->check(CLI::NonNegativeNumber);
   serve->add_option("--outage", serve_args.outage_s, "Fault: for this many seconds")->check(CLI::NonNegativeNumber);
-  serve->add_option("--restart-at", serve_args.restart_at_s,
-                    "Fault: the robot restarts at this drive time (its software down 1.5 s, counters from 0)")
+  serve
+      ->add_option("--restart-at", serve_args.restart_at_s,
+                   "Fault: the robot restarts at this drive time (its software down 1.5 s, counters from 0)")
       ->check(CLI::NonNegativeNumber);
   ReplayArgs replay_args;
   CLI::App* replay = app.add_subcommand("replay", "Send a Velodyne capture's packets at their recorded timing");
@@ -351,20 +367,19 @@ int main(int argc, char** argv) {
   replay->add_option("--lidar-port", replay_args.lidar_port, "Data packets (UDP)");
   replay->add_option("--position-port", replay_args.position_port, "Position packets (UDP)");
   replay->add_option("--speed", replay_args.speed, "Faster or slower than recorded")->check(CLI::Range(0.1, 100.0));
-  replay->add_option("--loss", replay_args.loss, "Fault: fraction of datagrams lost (0–0.3)")->check(CLI::Range(0.0, 0.3));
-  replay->add_option("--reorder", replay_args.reorder, "Fault: fraction sent after the next")->check(CLI::Range(0.0, 1.0));
+  replay->add_option("--loss", replay_args.loss, "Fault: fraction of datagrams lost (0–0.3)")
+      ->check(CLI::Range(0.0, 0.3));
+  replay->add_option("--reorder", replay_args.reorder, "Fault: fraction sent after the next")
+      ->check(CLI::Range(0.0, 1.0));
   replay->add_option("--duplicate", replay_args.duplicate, "Fault: fraction sent twice")->check(CLI::Range(0.0, 1.0));
   replay->add_option("--seed", replay_args.seed, "Fault seed");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = terrascope::cli::parse_command_line(app, argc, argv)) return *code;
   rec.cameras = rec.camera_rate_hz > 0.0;
-  try {
+  return terrascope::cli::run_reporting([&] {
     if (app.got_subcommand(record)) return run_record(rec);
     if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed);
     if (app.got_subcommand(serve)) return run_serve(serve_args);
     if (app.got_subcommand(replay)) return run_replay(replay_args);
-  } catch (const terrascope::Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+    return terrascope::cli::kExitOk;
+  });
 }

@@ -100,6 +100,15 @@ foreach(scenario loopback loss reorder outage restart replay)
   math(EXPR live_port "${live_port} + 10")
 endforeach()
 
+# Exit codes, usage errors with suggestions, and errors reported instead of aborts.
+set(gui_program "")
+if(TERRASCOPE_BUILD_UI)
+  set(gui_program $<TARGET_FILE:terrascope>)
+endif()
+add_test(NAME cli.usage
+  COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim> -DGUI=${gui_program}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_usage_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/usage.cmake)
+
 add_test(NAME cli.map
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_map_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
