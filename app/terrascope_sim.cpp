@@ -236,10 +236,20 @@ int run_serve(const ServeArgs& args) {
       std::fflush(stdout);
     }
   });
-  robot.run();
-  g_serving.store(nullptr);
-  done.store(true);
-  progress.join();
+  // However the drive ends, the progress thread is joined (a robot error then reaches main).
+  struct JoinProgress {
+    std::atomic<bool>& done;
+    std::thread& progress;
+    ~JoinProgress() {
+      g_serving.store(nullptr);
+      done.store(true);
+      progress.join();
+    }
+  };
+  {
+    const JoinProgress join{done, progress};
+    robot.run();
+  }
   const sim::SimRobotStats s = robot.stats();
   std::printf(
       "served %.1f s: %zu batches, %zu packets, %zu position packets, %zu navigation datagrams, %zu camera "

@@ -859,6 +859,8 @@ void MainWindow::export_to(const QString& dir) {
                     .arg(QString::fromStdString(out.string()));
     } catch (const std::exception& ex) {
       error = QString::fromStdString(ex.what());
+    } catch (...) {
+      error = tr("internal error: an exception of unknown type");
     }
     QMetaObject::invokeMethod(
         this,

@@ -219,6 +219,11 @@ void PlaybackSession::run_pipeline() {
     const QString message = QString::fromStdString(e.what());
     finished_.store(true);
     QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
+  } catch (...) {
+    finished_.store(true);
+    QMetaObject::invokeMethod(
+        this, [this] { emit failed(tr("internal error: an exception of unknown type in the pipeline")); },
+        Qt::QueuedConnection);
   }
 }
 
@@ -248,6 +253,11 @@ void PlaybackSession::run_queries() {
     const QString message = QString::fromStdString(e.what());
     QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
     return;
+  } catch (...) {
+    QMetaObject::invokeMethod(
+        this, [this] { emit failed(tr("internal error: an exception of unknown type opening the map")); },
+        Qt::QueuedConnection);
+    return;
   }
   for (;;) {
     std::int64_t at_ns = 0;
@@ -272,6 +282,10 @@ void PlaybackSession::run_queries() {
     } catch (const std::exception& e) {
       const QString message = QString::fromStdString(e.what());
       QMetaObject::invokeMethod(this, [this, message] { emit failed(message); }, Qt::QueuedConnection);
+    } catch (...) {
+      QMetaObject::invokeMethod(
+          this, [this] { emit failed(tr("internal error: an exception of unknown type in a map query")); },
+          Qt::QueuedConnection);
     }
   }
 }

@@ -1,5 +1,7 @@
 #include "ui/robot_connection.hpp"
 
+#include <cstdio>
+
 #include "core/base/error.hpp"
 
 namespace terrascope::ui {
@@ -30,7 +32,18 @@ RobotConnection::RobotConnection(const RobotConnectionOptions& options) : option
     if (!key_file.empty()) key = read_command_key(key_file);
   }
   link_ = std::make_shared<RobotLink>(link);
-  if (robot_) robot_thread_ = std::thread([this] { robot_->run(); });
+  if (robot_) {
+    robot_thread_ = std::thread([this] {
+      // The embedded robot stops with its reason; the operator station goes on (the link shows it lost).
+      try {
+        robot_->run();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "terrascope: the simulated robot stopped: %s\n", e.what());
+      } catch (...) {
+        std::fprintf(stderr, "terrascope: the simulated robot stopped: an exception of unknown type\n");
+      }
+    });
+  }
   if (!key.empty()) commands_ = std::make_unique<CommandSender>(Endpoint{link.robot_host, options.ports.command}, key);
 }
 
