@@ -63,7 +63,8 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
   add_terrain_options(*cmd, args);
   cmd->add_option("--camera-rate", args.camera_rate_hz, "Simulator camera rate in Hz")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args.seed, "Simulator world and navigation seed");
-  cmd->add_option("--speed", args.speed_mps, "Simulator route speed in m/s (default 3.87, at most 8)")
+  // Not --speed: that is the application's playback factor.
+  cmd->add_option("--robot-speed", args.speed_mps, "Simulator route speed in m/s (default 3.87, at most 8)")
       ->check(CLI::Range(0.5, 8.0));
   cmd->add_option("--nav-noise", args.nav_noise, "Scale the simulated GPS/IMU noise (1: the default, 0: none)")
       ->check(CLI::NonNegativeNumber);
@@ -119,6 +120,13 @@ int run_build(const BuildArgs& args) {
     return 2;
   }
   std::unique_ptr<BatchSource> source = open_source(args);
+  // A log of a kind that holds no camera images maps without a texture stage, as the application
+  // plays it.
+  if (!args.input.empty() && !input_kind_info(identify_input(args.input)).cameras) {
+    BuildArgs lidar_only = args;
+    lidar_only.texture = gpu::TextureBackend::kOff;
+    return build_from_source(*source, lidar_only, SourceMode::kLog);
+  }
   return build_from_source(*source, args, SourceMode::kLog);
 }
 
