@@ -4,7 +4,7 @@ target_link_libraries(terrascope-cli PRIVATE terrascope_core terrascope_sim terr
 terrascope_set_warnings(terrascope-cli)
 
 if(TERRASCOPE_BUILD_UI)
-  add_executable(terrascope terrascope_main.cpp)
+  add_executable(terrascope terrascope_main.cpp scripted_run.cpp)
   target_link_libraries(terrascope PRIVATE terrascope_core terrascope_ui CLI11::CLI11)
   terrascope_set_warnings(terrascope)
 endif()

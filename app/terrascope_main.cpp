@@ -16,20 +16,11 @@
 
 #include "app/cli_enum_options.hpp"
 #include "app/program_main.hpp"
+#include "app/scripted_run.hpp"
 #include "core/base/allocator_tuning.hpp"
 #include "core/pipeline/source_registry.hpp"
 #include "ui/main_window.hpp"
 #include "ui/vtk_view_widget.hpp"
-
-namespace {
-
-void print_shown(const terrascope::ui::MainWindow& w) {
-  std::printf("shown: batch %lld  voxels %zu\n", static_cast<long long>(w.shown_batch().value_or(-1)),
-              w.shown_voxels());
-  std::fflush(stdout);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
@@ -50,7 +41,14 @@ int main(int argc, char** argv) {
   terrascope::cli::add_texture_option(app, texture, "Texture painter: auto, gl, cpu or off");
   app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
   app.add_option("--screenshot", screenshot, "Play to the end, save the window to this PNG and quit");
-  app.add_option("--seek", seek_s, "With --screenshot: scrub back to this many seconds into the log first");
+  app.add_option("--seek", seek_s,
+                 "With --screenshot: scrub back to this many seconds into the log first (past the end: the end)")
+      ->check(CLI::NonNegativeNumber);
+  double watchdog_s = terrascope::app::ScriptedRunOptions{}.watchdog_s;
+  app.add_option("--watchdog", watchdog_s,
+                 "With --screenshot: give up (exit 1) when nothing has moved for this many seconds")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   std::string camera, coloring;
   app.add_option("--camera", camera, "View: chase, top or orbit")->check(CLI::IsMember({"chase", "top", "orbit"}));
   app.add_option("--coloring", coloring, "Ground: texture, colormesh, height or class")
@@ -78,37 +76,14 @@ int main(int argc, char** argv) {
     window.show();
 
     const terrascope::ui::OpenOptions options{.texture = texture, .speed = speed, .autoplay = true};
+    const bool live = input.empty() && sim_option->count() == 0;
     if (!screenshot.empty()) {
-      auto save = [&window, screenshot] {
-        QTimer::singleShot(300, &window, [&window, screenshot] {  // let the last frame draw
-          const bool ok = window.grab().save(QString::fromStdString(screenshot));
-          print_shown(window);
-          if (!ok) std::fprintf(stderr, "terrascope: cannot write %s\n", screenshot.c_str());
-          QApplication::exit(ok ? 0 : 1);
-        });
-      };
-      QObject::connect(&window, &terrascope::ui::MainWindow::playback_finished, &window, [&window, seek_s, save] {
-        print_shown(window);
-        if (seek_s >= 0.0) {
-          window.seek_seconds(seek_s);
-        } else {
-          save();
-        }
-      });
-      QObject::connect(&window, &terrascope::ui::MainWindow::error_reported, &window, [] { QApplication::exit(1); });
-      QObject::connect(&window, &terrascope::ui::MainWindow::past_shown, &window, [save, seek_s] {
-        if (seek_s >= 0.0) save();
-      });
+      terrascope::app::ScriptedRunOptions run{
+          .screenshot = screenshot, .live = live, .live_s = live_seconds, .watchdog_s = watchdog_s};
+      if (seek_s >= 0.0) run.seek_s = seek_s;
+      terrascope::app::start_scripted_run(window, run);
     }
     bool ok = true;
-    const bool live = input.empty() && sim_option->count() == 0;
-    if (live && !screenshot.empty()) {
-      QTimer::singleShot(static_cast<int>(live_seconds * 1000), &window, [&window, screenshot] {
-        const bool saved = window.grab().save(QString::fromStdString(screenshot));
-        print_shown(window);
-        QApplication::exit(saved ? 0 : 1);
-      });
-    }
     if (live) {
       terrascope::ui::RobotConnectionOptions o;
       o.simulated = connect_option->count() == 0;

@@ -67,6 +67,13 @@ if(TERRASCOPE_BUILD_UI)
     TERRASCOPE_SIM="$<TARGET_FILE:terrascope-sim>")
   add_dependencies(terrascope_gui_tests terrascope-cli terrascope-sim)
   terrascope_set_warnings(terrascope_gui_tests)
+  # Scripted runs (--screenshot, --seek) always finish.
+  add_test(NAME gui.scripted_runs_finish
+    COMMAND ${CMAKE_COMMAND} -DGUI=$<TARGET_FILE:terrascope> -DCLI=$<TARGET_FILE:terrascope-cli>
+            -DSIM=$<TARGET_FILE:terrascope-sim> -DXVFB=${XVFB_RUN} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/scripted_runs
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/scripted_runs.cmake)
+  set_tests_properties(gui.scripted_runs_finish PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"
+    TIMEOUT 900)
   foreach(test SimulatorRecordingPlaysToTheEndAndScrubsBack KittiSamplePlaysToTheEndAndScrubsBack
                TheViewAnswersInputDuringPlaybackAt8x
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
