@@ -78,7 +78,8 @@ if(TERRASCOPE_BUILD_UI)
                TheViewAnswersInputDuringPlaybackAt8x
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
                TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop
-               TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput)
+               TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput
+               SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart)
     add_test(NAME gui.${test}
       COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
     set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"

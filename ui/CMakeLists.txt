@@ -13,7 +13,8 @@ add_library(terrascope_ui
   camera_panel.cpp camera_panel.hpp
   stats_panel.cpp stats_panel.hpp
   link_panel.cpp link_panel.hpp
-  robot_connection.cpp robot_connection.hpp)
+  robot_connection.cpp robot_connection.hpp
+  session_maps.cpp session_maps.hpp)
 add_library(terrascope::ui ALIAS terrascope_ui)
 target_link_libraries(terrascope_ui PUBLIC terrascope_core terrascope_sim terrascope_gpu Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Charts
   ${VTK_LIBRARIES})

@@ -1,4 +1,5 @@
 #include "ui/main_window.hpp"
+#include "ui/session_maps.hpp"
 
 #include <unistd.h>
 
@@ -62,6 +63,8 @@ std::size_t image_bytes(const std::vector<CameraImage>& images) {
 }  // namespace
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
+  // What a killed run left in the cache goes now (ui/session_maps.hpp).
+  remove_orphaned_session_maps(sessions_folder());
   setWindowTitle(QStringLiteral("Terrascope"));
   setObjectName(QStringLiteral("MainWindow"));
   resize(1280, 800);
@@ -415,8 +418,12 @@ void MainWindow::connect_dialog() {
   connect_robot(o);
 }
 
+std::filesystem::path MainWindow::sessions_folder() {
+  return (QStandardPaths::writableLocation(QStandardPaths::CacheLocation) + QStringLiteral("/sessions")).toStdString();
+}
+
 std::filesystem::path MainWindow::session_map_path(const QString& name) const {
-  const QString dir = QStandardPaths::writableLocation(QStandardPaths::CacheLocation) + QStringLiteral("/sessions");
+  const QString dir = QString::fromStdString(sessions_folder().string());
   QDir().mkpath(dir);
   const QString file = QStringLiteral("%1/%2-%3.terrain").arg(dir, name).arg(::getpid());
   return std::filesystem::path(file.toStdString());

@@ -138,6 +138,12 @@ class MainWindow : public QMainWindow {
   void measure_click(int x, int y);
   std::filesystem::path session_map_path(const QString& name) const;
 
+ public:
+  // Where the session maps are (the cache's sessions/ folder; ui/session_maps.hpp).
+  static std::filesystem::path sessions_folder();
+
+ private:
+
   VtkViewWidget* view_ = nullptr;
   std::unique_ptr<TerrainScene> scene_;
   std::unique_ptr<PlaybackSession> session_;

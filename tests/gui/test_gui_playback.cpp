@@ -507,6 +507,27 @@ TEST(GuiPlayback, TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput) 
   }
 }
 
+// A killed run's session maps (NAME-PID.terrain and its -wal / -shm) are removed when the next
+// window opens; those of a running process (this one) stay.
+TEST(GuiPlayback, SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart) {
+  const fs::path dir = MainWindow::sessions_folder();
+  fs::create_directories(dir);
+  // A PID above the kernel's limit (4194304) names no process.
+  const fs::path orphan = dir / "drive-99999999.terrain", mine = dir / ("drive-" + std::to_string(::getpid()) + ".terrain");
+  const fs::path other = dir / "notes.txt";
+  for (const fs::path& p : {orphan, fs::path(orphan.string() + "-wal"), fs::path(orphan.string() + "-shm"), mine, other}) {
+    std::ofstream(p) << "x";
+  }
+  { MainWindow w; }
+  EXPECT_FALSE(fs::exists(orphan));
+  EXPECT_FALSE(fs::exists(orphan.string() + "-wal"));
+  EXPECT_FALSE(fs::exists(orphan.string() + "-shm"));
+  EXPECT_TRUE(fs::exists(mine));
+  EXPECT_TRUE(fs::exists(other));
+  fs::remove(mine);
+  fs::remove(other);
+}
+
 TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   MainWindow w;
   w.quiet_errors = true;
