@@ -79,7 +79,7 @@ if(TERRASCOPE_BUILD_UI)
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
                TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop
                TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput
-               SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart)
+               SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart TheSpeedBoxShowsTheSpeedAskedFor)
     add_test(NAME gui.${test}
       COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
     set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"

@@ -441,7 +441,7 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
     report_error(tr("Open log"), QString::fromStdString(e.what()));
     return false;
   }
-  if (kind == InputKind::kMap) return open_map(path);
+  if (kind == InputKind::kMap) return open_map(path, options.speed);
   const InputKindInfo& info = input_kind_info(kind);
   SourceFactory open = [kind, input](const SourceProgress& progress) {
     return terrascope::open_log(kind, input, SourceOptions{.on_progress = progress});
@@ -458,12 +458,14 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
   return true;
 }
 
-bool MainWindow::open_map(const QString& path) {
+bool MainWindow::open_map(const QString& path, double speed) {
   if (!QFileInfo(path).isFile()) {
     report_error(tr("Open map"), tr("%1 is not a file.").arg(path));
     return false;
   }
-  adopt(std::make_unique<PlaybackSession>(std::filesystem::path(path.toStdString())),
+  auto session = std::make_unique<PlaybackSession>(std::filesystem::path(path.toStdString()));
+  session->set_speed(speed);
+  adopt(std::move(session),
         tr("Map (view only): %1").arg(QFileInfo(path).fileName()), QFileInfo(path).absoluteFilePath(), InputKind::kMap);
   return true;
 }
@@ -685,6 +687,8 @@ void MainWindow::set_speed(double speed) {
                                         [speed](double a, double b) { return std::abs(a - speed) < std::abs(b - speed); });
   speed_->setCurrentIndex(static_cast<int>(std::distance(kSpeeds.begin(), nearest)));
 }
+
+double MainWindow::shown_speed() const { return kSpeeds[static_cast<std::size_t>(std::max(0, speed_->currentIndex()))]; }
 
 bool MainWindow::playing() const { return past_playing_ || (session_ && session_->playing()); }
 

@@ -56,7 +56,7 @@ class MainWindow : public QMainWindow {
   // Each returns false (after a message box, unless `quiet`) when the input cannot be opened;
   // what was open stays open then.
   bool open_log(const QString& path, const OpenOptions& options = {});
-  bool open_map(const QString& path);
+  bool open_map(const QString& path, double speed = 1.0);  // the speed its playback starts at
   void open_simulator(double seconds, const OpenOptions& options = {});
   // Live teleoperation: connects to the robot (or starts the simulated one on loopback: the
   // embedded default) and maps what it sends; false (after a message) when it cannot.
@@ -75,6 +75,7 @@ class MainWindow : public QMainWindow {
   std::int64_t shown_time_ns() const { return shown_time_ns_; }
   bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
   QString last_error() const { return last_error_; }
+  double shown_speed() const;  // the playback factor the speed box shows
   // What the open session plays, as core/pipeline/source_registry.hpp named it (none: the
   // simulator or the robot link).
   std::optional<InputKind> input_kind() const { return input_kind_; }

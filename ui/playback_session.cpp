@@ -37,7 +37,10 @@ PlaybackSession::PlaybackSession(SourceFactory open_source, SourceFactory open_s
       open_source_(std::move(open_source)),
       open_second_(std::move(open_second)),
       map_path_(std::move(map_path)),
-      options_(std::move(options)) {}
+      options_(std::move(options)) {
+  // Set here, not on the pipeline thread: the window reads the speed as the session opens.
+  pacer_.set_speed(options_.speed);
+}
 
 PlaybackSession::PlaybackSession(std::filesystem::path map_file, QObject* parent)
     : QObject(parent), map_path_(std::move(map_file)), view_only_(true) {}
@@ -162,7 +165,6 @@ void PlaybackSession::run_pipeline() {
     store.source_name = source_->name();
     config.store = store;
     pipeline_ = std::make_unique<TerrainPipeline>(*source_, config);
-    pacer_.set_speed(options_.speed);
     if (options_.autoplay) pacer_.play();
 
     const PipelineTotals totals = pipeline_->run([this](const BatchReport& r) {

@@ -528,6 +528,28 @@ TEST(GuiPlayback, SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart) {
   fs::remove(other);
 }
 
+// The speed box shows the speed asked for (it showed 1× after --speed 8: the session set its
+// speed on the pipeline thread, after the window had read it), for a log and a map file alike.
+TEST(GuiPlayback, TheSpeedBoxShowsTheSpeedAskedFor) {
+  const fs::path log = kOut / "speed-rec";
+  ASSERT_NO_FATAL_FAILURE(record_sim(log, 1.0));
+  const fs::path map = kOut / "speed.terrain";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(map.string() + suffix);
+  const std::string cmd = std::string(TERRASCOPE_CLI) + " build '" + log.string() + "' --map '" + map.string() +
+                          "' --texture off -q > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (const auto& [path, speed] : {std::pair{log, 8.0}, std::pair{map, 4.0}}) {
+    MainWindow w;
+    w.quiet_errors = true;
+    bool opened = false;
+    QObject::connect(&w, &MainWindow::session_opened, [&opened] { opened = true; });
+    ASSERT_TRUE(w.open_log(QString::fromStdString(path.string()), {.texture = gpu::TextureBackend::kOff, .speed = speed}));
+    ASSERT_TRUE(wait_for([&] { return opened; }, 60'000)) << path;
+    EXPECT_EQ(w.shown_speed(), speed) << path;
+    EXPECT_EQ(w.session()->speed(), speed) << path;
+  }
+}
+
 TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   MainWindow w;
   w.quiet_errors = true;
