@@ -3,6 +3,9 @@ terrascope_add_part(store
   SOURCES
     map_grid.cpp
     map_store.cpp
+    map_store_read.cpp
+    map_store_verify.cpp
+    map_store_write.cpp
     store_codec.cpp
     terrain_at_time.cpp
     terrain_pager.cpp

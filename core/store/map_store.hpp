@@ -183,10 +183,6 @@ class MapStore {
   VerifyReport verify() const;
 
  private:
-  // Merges the node's newest blocks of batches up to `through` into one (see the .cpp);
-  // returns the voxels merged (0: nothing to merge).
-  std::size_t compact_node(NodeKey key, std::int64_t through);
-
   struct Impl;
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;
