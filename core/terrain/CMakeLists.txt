@@ -11,6 +11,7 @@ terrascope_add_part(terrain
     terrain_builder.cpp
     terrain_delta.cpp
     texture_job.cpp
+    texture_job_inputs.cpp
     texture_painter_cpu.cpp
     voxel_map.cpp
   PRIVATE opencv_imgproc embree)

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <mutex>
 
+#include "core/terrain/texture_job_inputs.hpp"
+
 namespace terrascope {
 namespace {
 
@@ -15,45 +17,6 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 
 constexpr int kGridBorder = 1;  // TextureJob grids: the node's vertices and one more all round
 static_assert(kNodeCells + 2 * kGridBorder == kJobGridSide);
-
-std::shared_ptr<const TextureImages> texture_images(const BatchViews& views, std::uint64_t id) {
-  auto images = std::make_shared<TextureImages>();
-  images->id = id;
-  images->stamp_ns = views.stamp_ns();
-  for (const CameraView& v : views.all()) {
-    images->bgr.push_back(v.bgr.isContinuous() ? v.bgr : v.bgr.clone());
-    images->camera_index.push_back(v.camera_index);
-  }
-  return images;
-}
-
-// The heights texels are projected from: each vertex the mean of itself and its measured
-// neighbours within `radius` cells ((2r + 1)² window) that are within 0.1 m of it (not across
-// kerbs and steps). A vertex is the top voxel's first point and carries the LiDAR's noise;
-// seen at a grazing angle from a camera 1.7 m up, 2 cm of height error moves the texel's
-// projection by ~20 cm at 20 m (the road's edge line came out ragged).
-void smooth_heights(std::vector<float>& h, int radius) {
-  const std::vector<float> raw = h;
-  for (int gy = 0; gy < kJobGridSide; ++gy) {
-    for (int gx = 0; gx < kJobGridSide; ++gx) {
-      const auto i = static_cast<std::size_t>(gy * kJobGridSide + gx);
-      if (!(raw[i] > kNoHeight)) continue;
-      float sum = 0.0F;
-      int n = 0;
-      for (int dy = -radius; dy <= radius; ++dy) {
-        for (int dx = -radius; dx <= radius; ++dx) {
-          const int x = gx + dx, y = gy + dy;
-          if (x < 0 || y < 0 || x >= kJobGridSide || y >= kJobGridSide) continue;
-          const float z = raw[static_cast<std::size_t>(y * kJobGridSide + x)];
-          if (!(z > kNoHeight) || std::abs(z - raw[i]) > 0.1F) continue;
-          sum += z;
-          ++n;
-        }
-      }
-      h[i] = sum / static_cast<float>(n);
-    }
-  }
-}
 
 }  // namespace
 
@@ -66,115 +29,43 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
   TerrainBatchStats stats;
   stats.index = batch.index;
 
-  // Views: this batch's images, or the latest ones while they are recent enough (cameras run
-  // slower than the LiDAR; the world the voxels sample does not move).
-  bool new_images = false;
-  if (config_.color && !batch.images.empty()) {
-    BatchViews views(batch, trajectory, diagnostics);
-    stats.images_skipped = views.images_skipped();
-    if (!views.empty()) {
-      for (const CameraView& v : views.all()) raw_image_bytes_ += v.bgr.total() * v.bgr.elemSize();
-      latest_views_ = std::move(views);
-      latest_images_.reset();
-      new_images = true;
-      ++camera_batches_;
-    }
-  }
-  const BatchViews* views = nullptr;
-  if (latest_views_ && batch.stamp_ns - latest_views_->stamp_ns() <= config_.max_image_age_ns &&
-      latest_views_->stamp_ns() - batch.stamp_ns <= config_.max_image_age_ns) {
-    views = &*latest_views_;
-    stats.images_used = views->views();
-  }
+  // 1. Views: this batch's images, or the latest ones while they are recent enough (cameras
+  // run slower than the LiDAR; the world the voxels sample does not move).
+  const bool new_images = config_.color && !batch.images.empty() && take_images(batch, trajectory, diagnostics, stats);
+  const BatchViews* views = recent_views(batch.stamp_ns, stats);
 
-  const std::vector<NewVoxel>& voxels = registration.voxels;
+  // 2. Ground segmentation, then the mesh (uncolored): the occlusion scene needs this batch's
+  // ground.
   if (classes_out != nullptr) classes_out->clear();
-  std::vector<std::pair<GroundNode*, std::size_t>> ground_slots;  // where each ground voxel went
-  std::vector<ColoredVoxel> colored(voxels.size());
-  if (!voxels.empty()) {
-    auto t0 = Clock::now();
-    const Eigen::Vector3d sensor = registration.T_world_lidar
-                                       ? registration.T_world_lidar->translation()
-                                       : Eigen::Vector3d(voxels[0].x_m, voxels[0].y_m, voxels[0].z_m);
-    const std::vector<VoxelClass> classes = segmenter_.classify(voxels, sensor, &mdb_, &stats.segmentation);
-    stats.segmentation_ms = ms_since(t0);
-    for (std::size_t i = 0; i < voxels.size(); ++i) {
-      const NewVoxel& v = voxels[i];
-      ColoredVoxel& c = colored[i];
-      c.key = v.key;
-      c.x_m = v.x_m, c.y_m = v.y_m, c.z_m = v.z_m;
-      c.intensity = v.intensity;
-      c.stamp_ns = v.stamp_ns;
-      c.cls = classes[i];
-    }
-    if (classes_out != nullptr) *classes_out = classes;
-    stats.ground = stats.segmentation.ground;
-    stats.nonground = stats.segmentation.nonground;
-
-    // The mesh first (uncolored): the occlusion scene needs this batch's ground.
-    t0 = Clock::now();
-    const std::size_t nodes_before = mdb_.nodes().size();
-    for (const ColoredVoxel& c : colored) {
-      if (c.cls != VoxelClass::kGround) continue;
-      GroundNode& node = mdb_.add(c);
-      ground_slots.emplace_back(&node, node.voxels.size() - 1);
-    }
-    stats.nodes_created = mdb_.nodes().size() - nodes_before;
-    stats.mdb_ms = ms_since(t0);
+  std::vector<GroundSlot> ground_slots;  // where each ground voxel went
+  std::vector<ColoredVoxel> colored(registration.voxels.size());
+  if (!registration.voxels.empty()) {
+    classify(registration, colored, stats, classes_out);
+    ground_slots = add_ground(colored, stats);
   }
 
+  // 3. The nodes in view and the occluders around them.
   std::vector<NodeKey> in_view;
   if (views != nullptr) {
     in_view = nodes_in_view(*views);
     stats.nodes_in_view = in_view.size();
-    if (config_.occlusion) {
-      const auto t0 = Clock::now();
-      std::vector<ColoredVoxel> new_nonground;
-      for (const ColoredVoxel& c : colored) {
-        if (c.cls != VoxelClass::kGround) new_nonground.push_back(c);
-      }
-      occlusion_.update(in_view, pdb_, mdb_, new_nonground);
-      stats.occlusion = occlusion_.stats();
-      stats.occlusion_ms = ms_since(t0);
-    }
+    if (config_.occlusion) update_occlusion(in_view, colored, stats);
   }
 
-  if (!colored.empty()) {
-    auto t0 = Clock::now();
-    if (views != nullptr) color_voxels(colored, *views, stats);
-    stats.uncolored = colored.size() - stats.colored;
-    stats.color_ms = ms_since(t0);
+  // 4. Voxel colors, then the PDB and the ground voxels' colors.
+  if (!colored.empty()) color_and_add_voxels(colored, views, ground_slots, stats);
 
-    t0 = Clock::now();
-    for (const ColoredVoxel& c : colored) {
-      if (c.cls != VoxelClass::kGround) pdb_.add(c);
-    }
-    stats.pdb_ms = ms_since(t0);
-
-    // The ground voxels' colors: into the node's voxel list (exports) and, for a cell's top
-    // voxel, the color-mesh vertex.
-    t0 = Clock::now();
-    std::size_t slot = 0;
-    for (const ColoredVoxel& c : colored) {
-      if (c.cls != VoxelClass::kGround) continue;
-      const auto [node, index] = ground_slots[slot++];
-      if (c.color_quality == 0) continue;
-      node->voxels[index] = c;
-      const int cell = cell_index_in_node(CellKey{c.key.x, c.key.y});
-      if (node->height_m[static_cast<std::size_t>(cell)] == c.z_m) mdb_.offer_color({c.key.x, c.key.y}, {c.r, c.g, c.b}, c.color_quality);
-    }
-    stats.mdb_ms += ms_since(t0);
-  }
-
-  // Vertex visibility, the color mesh and texture jobs when new images arrived. (Repainting the
-  // nodes whose mesh changed from the latest images between camera frames cost 4× the texture
-  // work on the simulator — cameras at 2 Hz, the LiDAR at 10 Hz — for ground that the next
-  // images see better anyway.)
+  // 5. Vertex visibility, the color mesh and texture jobs when new images arrived. (Repainting
+  // the nodes whose mesh changed from the latest images between camera frames cost 4× the
+  // texture work on the simulator — cameras at 2 Hz, the LiDAR at 10 Hz — for ground that the
+  // next images see better anyway.)
   if (views != nullptr && new_images) {
     const auto t0 = Clock::now();
     paint_views(*views, in_view, stats);
     stats.visibility_ms = ms_since(t0);
   }
+  // 6. Memory: the MDB keeps only the mesh unless asked to keep the ground voxels; the batch's
+  // voxels stay for batch_voxels().
   if (!config_.keep_ground_voxels) {
     for (const auto& [node, index] : ground_slots) {
       if (node->voxels.capacity() > 0) std::vector<ColoredVoxel>().swap(node->voxels);
@@ -186,11 +77,109 @@ TerrainBatchStats TerrainBuilder::add(const SensorBatch& batch, const BatchRegis
   return stats;
 }
 
+bool TerrainBuilder::take_images(const SensorBatch& batch, const Trajectory& trajectory, Diagnostics* diagnostics,
+                                 TerrainBatchStats& stats) {
+  BatchViews views(batch, trajectory, diagnostics);
+  stats.images_skipped = views.images_skipped();
+  if (views.empty()) return false;
+  for (const CameraView& v : views.all()) raw_image_bytes_ += v.bgr.total() * v.bgr.elemSize();
+  latest_views_ = std::move(views);
+  latest_images_.reset();
+  ++camera_batches_;
+  return true;
+}
+
+const BatchViews* TerrainBuilder::recent_views(std::int64_t stamp_ns, TerrainBatchStats& stats) const {
+  if (!latest_views_ || stamp_ns - latest_views_->stamp_ns() > config_.max_image_age_ns ||
+      latest_views_->stamp_ns() - stamp_ns > config_.max_image_age_ns) {
+    return nullptr;
+  }
+  stats.images_used = latest_views_->views();
+  return &*latest_views_;
+}
+
+void TerrainBuilder::classify(const BatchRegistration& registration, std::vector<ColoredVoxel>& colored,
+                              TerrainBatchStats& stats, std::vector<VoxelClass>* classes_out) {
+  const std::vector<NewVoxel>& voxels = registration.voxels;
+  const auto t0 = Clock::now();
+  const Eigen::Vector3d sensor = registration.T_world_lidar
+                                     ? registration.T_world_lidar->translation()
+                                     : Eigen::Vector3d(voxels[0].x_m, voxels[0].y_m, voxels[0].z_m);
+  const std::vector<VoxelClass> classes = segmenter_.classify(voxels, sensor, &mdb_, &stats.segmentation);
+  stats.segmentation_ms = ms_since(t0);
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const NewVoxel& v = voxels[i];
+    ColoredVoxel& c = colored[i];
+    c.key = v.key;
+    c.x_m = v.x_m, c.y_m = v.y_m, c.z_m = v.z_m;
+    c.intensity = v.intensity;
+    c.stamp_ns = v.stamp_ns;
+    c.cls = classes[i];
+  }
+  if (classes_out != nullptr) *classes_out = classes;
+  stats.ground = stats.segmentation.ground;
+  stats.nonground = stats.segmentation.nonground;
+}
+
+std::vector<TerrainBuilder::GroundSlot> TerrainBuilder::add_ground(std::span<const ColoredVoxel> voxels,
+                                                                   TerrainBatchStats& stats) {
+  const auto t0 = Clock::now();
+  std::vector<GroundSlot> ground_slots;
+  const std::size_t nodes_before = mdb_.nodes().size();
+  for (const ColoredVoxel& c : voxels) {
+    if (c.cls != VoxelClass::kGround) continue;
+    GroundNode& node = mdb_.add(c);
+    ground_slots.emplace_back(&node, node.voxels.size() - 1);
+  }
+  stats.nodes_created = mdb_.nodes().size() - nodes_before;
+  stats.mdb_ms = ms_since(t0);
+  return ground_slots;
+}
+
+void TerrainBuilder::update_occlusion(std::span<const NodeKey> in_view, std::span<const ColoredVoxel> voxels,
+                                      TerrainBatchStats& stats) {
+  const auto t0 = Clock::now();
+  std::vector<ColoredVoxel> new_nonground;
+  for (const ColoredVoxel& c : voxels) {
+    if (c.cls != VoxelClass::kGround) new_nonground.push_back(c);
+  }
+  occlusion_.update(in_view, pdb_, mdb_, new_nonground);
+  stats.occlusion = occlusion_.stats();
+  stats.occlusion_ms = ms_since(t0);
+}
+
+void TerrainBuilder::color_and_add_voxels(std::vector<ColoredVoxel>& colored, const BatchViews* views,
+                                  std::span<const GroundSlot> ground_slots, TerrainBatchStats& stats) {
+  auto t0 = Clock::now();
+  if (views != nullptr) color_voxels(colored, *views, stats);
+  stats.uncolored = colored.size() - stats.colored;
+  stats.color_ms = ms_since(t0);
+
+  t0 = Clock::now();
+  for (const ColoredVoxel& c : colored) {
+    if (c.cls != VoxelClass::kGround) pdb_.add(c);
+  }
+  stats.pdb_ms = ms_since(t0);
+
+  // The ground voxels' colors: into the node's voxel list (exports) and, for a cell's top
+  // voxel, the color-mesh vertex.
+  t0 = Clock::now();
+  std::size_t slot = 0;
+  for (const ColoredVoxel& c : colored) {
+    if (c.cls != VoxelClass::kGround) continue;
+    const auto [node, index] = ground_slots[slot++];
+    if (c.color_quality == 0) continue;
+    node->voxels[index] = c;
+    const int cell = cell_index_in_node(CellKey{c.key.x, c.key.y});
+    if (node->height_m[static_cast<std::size_t>(cell)] == c.z_m) mdb_.offer_color({c.key.x, c.key.y}, {c.r, c.g, c.b}, c.color_quality);
+  }
+  stats.mdb_ms += ms_since(t0);
+}
+
 void TerrainBuilder::evict(NodeKey key) {
   pdb_.remove(key);
   mdb_.remove(key);
 }
-
 void TerrainBuilder::restore(std::span<const ColoredVoxel> voxels, bool nonground,
                              const std::function<void(GroundNode&)>& set_colors) {
   GroundNode* node = nullptr;
@@ -288,122 +277,122 @@ void TerrainBuilder::color_voxels(std::vector<ColoredVoxel>& voxels, const Batch
 }
 
 void TerrainBuilder::paint_views(const BatchViews& views, std::span<const NodeKey> in_view, TerrainBatchStats& stats) {
-  const std::vector<CameraView>& all = views.all();
-  const std::size_t n_views = std::min<std::size_t>(all.size(), kMaxJobViews);
-  const auto range = static_cast<float>(config_.color_range_m);
-  const float reach2 = (range + 1.0F) * (range + 1.0F);  // a vertex a little beyond range still bounds texels within it
+  const std::size_t n_views = std::min<std::size_t>(views.all().size(), kMaxJobViews);
   const bool make_jobs = config_.texture_jobs;
   if (make_jobs && !latest_images_) latest_images_ = texture_images(views, next_images_id_++);
-  const double cell = config_.mesh.cell_size_m;
-  std::atomic<std::size_t> seen{0}, hidden{0};
-  std::atomic<std::uint32_t> views_seeing{0};  // bit v: view v sees some vertex
+  std::uint32_t views_seeing = 0;  // bit v: view v sees some vertex
   for (const NodeKey& key : in_view) {
-    TextureJob job;
-    job.key = key;
-    job.cell_size_m = static_cast<float>(cell);
-    job.range_m = range;
-    job.max_rise_m = static_cast<float>(config_.mesh.max_triangle_rise_m);
-    job.heights.resize(kJobGridVertices);
-    job.visibility.assign(kJobGridVertices, 0U);
-    mdb_.height_grid(key, kGridBorder, job.heights, kNoHeight);
-    if (config_.texture_height_smoothing_cells > 0) smooth_heights(job.heights, config_.texture_height_smoothing_cells);
-    const CellKey origin = first_cell(key);
-    // Per vertex and view: in range, projected into the image (with a margin) and not hidden.
-    pool_.parallel_for(kJobGridSide, 8, [&](std::size_t begin, std::size_t end) {
-      std::size_t local_seen = 0, local_hidden = 0;
-      std::uint32_t local_views = 0;
-      for (auto gy = static_cast<int>(begin); gy < static_cast<int>(end); ++gy) {
-        for (int gx = 0; gx < kJobGridSide; ++gx) {
-          const auto i = static_cast<std::size_t>(gy * kJobGridSide + gx);
-          const float z = job.heights[i];
-          if (!(z > kNoHeight)) continue;
-          const Eigen::Vector2f xy = mdb_.cell_center_m({origin.x + gx - kGridBorder, origin.y + gy - kGridBorder});
-          const Eigen::Vector3f p(xy.x(), xy.y(), z);
-          std::uint32_t mask = 0;
-          for (std::size_t v = 0; v < n_views; ++v) {
-            const CameraView& cam = all[v];
-            if ((p - cam.center_world_m).squaredNorm() > reach2) continue;
-            const Eigen::Vector3f q = cam.P.leftCols<3>() * p + cam.P.col(3);
-            if (!(q.z() > 1e-3F)) continue;
-            const float mu = config_.image_margin * static_cast<float>(cam.bgr.cols);
-            const float mv = config_.image_margin * static_cast<float>(cam.bgr.rows);
-            const float u = q.x() / q.z(), w = q.y() / q.z();
-            if (!(u >= -mu && w >= -mv && u <= static_cast<float>(cam.bgr.cols - 1) + mu &&
-                  w <= static_cast<float>(cam.bgr.rows - 1) + mv)) {
-              continue;
-            }
-            ++local_seen;
-            if (config_.occlusion &&
-                !occlusion_.clear(p + Eigen::Vector3f(0, 0, config_.vertex_lift_m), cam.center_world_m, 0.0F,
-                                  config_.mesh_skip_m, config_.camera_skip_m)) {
-              ++local_hidden;
-              continue;
-            }
-            mask |= 1U << v;
-          }
-          job.visibility[i] = mask;
-          local_views |= mask;
-        }
-      }
-      views_seeing.fetch_or(local_views);
-      seen.fetch_add(local_seen);
-      hidden.fetch_add(local_hidden);
-    });
+    // 1. The node's grid of heights; 2. which views see each vertex; 3. the color mesh.
+    TextureJob job = job_grid(key);
+    views_seeing |= vertex_visibility(job, views, n_views, stats);
+    paint_color_mesh(job, views, stats);
 
-    // The color mesh: the node's measured vertices, from the cameras that see them.
-    GroundNode& node = *mdb_.find(key);
-    {
-      const auto t_color = Clock::now();
-      bool painted = false;
-      for (int i = 0; i < kNodeCellCount; ++i) {
-        if (!node.measured(i)) continue;
-        const int lx = i % kNodeCells, ly = i / kNodeCells;
-        const std::uint32_t mask =
-            job.visibility[static_cast<std::size_t>((ly + kGridBorder) * kJobGridSide + lx + kGridBorder)];
-        if (mask == 0U) continue;
-        const auto u = static_cast<std::size_t>(i);
-        const Eigen::Vector2f xy = mdb_.cell_center_m({origin.x + lx, origin.y + ly});
-        const Eigen::Vector3f p(xy.x(), xy.y(), node.height_m[u]);
-        const auto view = views.best_view(p, mask);
-        if (!view || view->quality <= node.color_quality[u]) continue;
-        const CameraView& cam = all[static_cast<std::size_t>(view->view_index)];
-        if ((p - cam.center_world_m).squaredNorm() > range * range) continue;
-        node.rgb[u] = view->rgb;
-        node.color_quality[u] = view->quality;
-        painted = true;
-        ++stats.vertices_painted;
-      }
-      if (painted) mdb_.mark_changed(node);
-      stats.color_mesh_ms += ms_since(t_color);
-    }
-
+    // 4. A texture job where some view sees some vertex.
     if (!make_jobs) continue;
     if (std::none_of(job.visibility.begin(), job.visibility.end(), [](std::uint32_t m) { return m != 0U; })) continue;
-    const Eigen::Vector3d origin_m(static_cast<double>(origin.x) * cell, static_cast<double>(origin.y) * cell, 0.0);
-    job.origin_m = {origin_m.x(), origin_m.y(), origin_m.z()};
-    for (std::size_t v = 0; v < n_views; ++v) {
-      const CameraView& cam = all[v];
-      TextureView tv;
-      tv.image = static_cast<int>(v);
-      const Eigen::Matrix<double, 3, 4>& P = cam.P_d;
-      const Eigen::Vector3d t = P.leftCols<3>() * origin_m + P.col(3);
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) tv.P[static_cast<std::size_t>(r * 4 + c)] = static_cast<float>(P(r, c));
-        tv.P[static_cast<std::size_t>(r * 4 + 3)] = static_cast<float>(t(r));
-      }
-      const Eigen::Vector3d center = cam.center_world_m.cast<double>() - origin_m;
-      tv.center_m = {static_cast<float>(center.x()), static_cast<float>(center.y()), static_cast<float>(center.z())};
-      tv.principal_px = {cam.principal_px.x(), cam.principal_px.y()};
-      tv.corner_radius_px = cam.corner_radius_px;
-      job.views.push_back(tv);
-    }
+    set_job_views(job, std::span(views.all()).first(n_views), first_cell(key), config_.mesh.cell_size_m);
     job.images = latest_images_;
     jobs_.push_back(std::move(job));
     ++stats.texture_jobs;
   }
+  for (std::size_t v = 0; v < n_views; ++v) stats.views_seeing_nothing += ((views_seeing >> v) & 1U) == 0U ? 1U : 0U;
+}
+
+TextureJob TerrainBuilder::job_grid(NodeKey key) const {
+  TextureJob job;
+  job.key = key;
+  job.cell_size_m = static_cast<float>(config_.mesh.cell_size_m);
+  job.range_m = static_cast<float>(config_.color_range_m);
+  job.max_rise_m = static_cast<float>(config_.mesh.max_triangle_rise_m);
+  job.heights.resize(kJobGridVertices);
+  job.visibility.assign(kJobGridVertices, 0U);
+  mdb_.height_grid(key, kGridBorder, job.heights, kNoHeight);
+  if (config_.texture_height_smoothing_cells > 0) smooth_job_heights(job.heights, config_.texture_height_smoothing_cells);
+  return job;
+}
+
+std::uint32_t TerrainBuilder::vertex_visibility(TextureJob& job, const BatchViews& views, std::size_t n_views,
+                                                TerrainBatchStats& stats) {
+  const std::vector<CameraView>& all = views.all();
+  const float range = job.range_m;
+  const float reach2 = (range + 1.0F) * (range + 1.0F);  // a vertex a little beyond range still bounds texels within it
+  const CellKey origin = first_cell(job.key);
+  std::atomic<std::size_t> seen{0}, hidden{0};
+  std::atomic<std::uint32_t> views_seeing{0};
+  // Per vertex and view: in range, projected into the image (with a margin) and not hidden.
+  pool_.parallel_for(kJobGridSide, 8, [&](std::size_t begin, std::size_t end) {
+    std::size_t local_seen = 0, local_hidden = 0;
+    std::uint32_t local_views = 0;
+    for (auto gy = static_cast<int>(begin); gy < static_cast<int>(end); ++gy) {
+      for (int gx = 0; gx < kJobGridSide; ++gx) {
+        const auto i = static_cast<std::size_t>(gy * kJobGridSide + gx);
+        const float z = job.heights[i];
+        if (!(z > kNoHeight)) continue;
+        const Eigen::Vector2f xy = mdb_.cell_center_m({origin.x + gx - kGridBorder, origin.y + gy - kGridBorder});
+        const Eigen::Vector3f p(xy.x(), xy.y(), z);
+        std::uint32_t mask = 0;
+        for (std::size_t v = 0; v < n_views; ++v) {
+          const CameraView& cam = all[v];
+          if ((p - cam.center_world_m).squaredNorm() > reach2) continue;
+          const Eigen::Vector3f q = cam.P.leftCols<3>() * p + cam.P.col(3);
+          if (!(q.z() > 1e-3F)) continue;
+          const float mu = config_.image_margin * static_cast<float>(cam.bgr.cols);
+          const float mv = config_.image_margin * static_cast<float>(cam.bgr.rows);
+          const float u = q.x() / q.z(), w = q.y() / q.z();
+          if (!(u >= -mu && w >= -mv && u <= static_cast<float>(cam.bgr.cols - 1) + mu &&
+                w <= static_cast<float>(cam.bgr.rows - 1) + mv)) {
+            continue;
+          }
+          ++local_seen;
+          if (config_.occlusion &&
+              !occlusion_.clear(p + Eigen::Vector3f(0, 0, config_.vertex_lift_m), cam.center_world_m, 0.0F,
+                                config_.mesh_skip_m, config_.camera_skip_m)) {
+            ++local_hidden;
+            continue;
+          }
+          mask |= 1U << v;
+        }
+        job.visibility[i] = mask;
+        local_views |= mask;
+      }
+    }
+    views_seeing.fetch_or(local_views);
+    seen.fetch_add(local_seen);
+    hidden.fetch_add(local_hidden);
+  });
   stats.vertex_views += seen.load();
   stats.vertex_views_occluded += hidden.load();
-  for (std::size_t v = 0; v < n_views; ++v) stats.views_seeing_nothing += ((views_seeing.load() >> v) & 1U) == 0U ? 1U : 0U;
+  return views_seeing.load();
+}
+
+void TerrainBuilder::paint_color_mesh(const TextureJob& job, const BatchViews& views, TerrainBatchStats& stats) {
+  // The node's measured vertices, from the cameras that see them.
+  const std::vector<CameraView>& all = views.all();
+  const float range = job.range_m;
+  const CellKey origin = first_cell(job.key);
+  GroundNode& node = *mdb_.find(job.key);
+  const auto t_color = Clock::now();
+  bool painted = false;
+  for (int i = 0; i < kNodeCellCount; ++i) {
+    if (!node.measured(i)) continue;
+    const int lx = i % kNodeCells, ly = i / kNodeCells;
+    const std::uint32_t mask =
+        job.visibility[static_cast<std::size_t>((ly + kGridBorder) * kJobGridSide + lx + kGridBorder)];
+    if (mask == 0U) continue;
+    const auto u = static_cast<std::size_t>(i);
+    const Eigen::Vector2f xy = mdb_.cell_center_m({origin.x + lx, origin.y + ly});
+    const Eigen::Vector3f p(xy.x(), xy.y(), node.height_m[u]);
+    const auto view = views.best_view(p, mask);
+    if (!view || view->quality <= node.color_quality[u]) continue;
+    const CameraView& cam = all[static_cast<std::size_t>(view->view_index)];
+    if ((p - cam.center_world_m).squaredNorm() > range * range) continue;
+    node.rgb[u] = view->rgb;
+    node.color_quality[u] = view->quality;
+    painted = true;
+    ++stats.vertices_painted;
+  }
+  if (painted) mdb_.mark_changed(node);
+  stats.color_mesh_ms += ms_since(t_color);
 }
 
 }  // namespace terrascope

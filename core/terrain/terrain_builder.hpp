@@ -129,6 +129,32 @@ class TerrainBuilder {
   // Vertex visibility of the nodes in view → the color mesh and texture jobs (new images).
   void paint_views(const BatchViews& views, std::span<const NodeKey> in_view, TerrainBatchStats& stats);
 
+  // The steps of add().
+  using GroundSlot = std::pair<GroundNode*, std::size_t>;  // a ground voxel's node and index in its voxels
+  // The batch's views become the latest when some image is usable (returns whether).
+  bool take_images(const SensorBatch& batch, const Trajectory& trajectory, Diagnostics* diagnostics,
+                   TerrainBatchStats& stats);
+  // The latest views when they are within max_image_age_ns of `stamp_ns`, else nothing.
+  const BatchViews* recent_views(std::int64_t stamp_ns, TerrainBatchStats& stats) const;
+  // Segments the registration's voxels (not empty) into `colored` (one per voxel, uncolored).
+  void classify(const BatchRegistration& registration, std::vector<ColoredVoxel>& colored, TerrainBatchStats& stats,
+                std::vector<VoxelClass>* classes);
+  std::vector<GroundSlot> add_ground(std::span<const ColoredVoxel> voxels, TerrainBatchStats& stats);
+  void update_occlusion(std::span<const NodeKey> in_view, std::span<const ColoredVoxel> voxels,
+                        TerrainBatchStats& stats);
+  // Colors the voxels from the views (when any), adds the nonground ones to the PDB and the
+  // ground ones' colors to their MDB nodes.
+  void color_and_add_voxels(std::vector<ColoredVoxel>& colored, const BatchViews* views,
+                            std::span<const GroundSlot> ground_slots, TerrainBatchStats& stats);
+
+  // The steps of paint_views(), per node in view.
+  TextureJob job_grid(NodeKey key) const;  // the job's (smoothed) heights, no vertex seen yet
+  // Sets job.visibility from the first `n_views` views; returns the views that see some vertex.
+  std::uint32_t vertex_visibility(TextureJob& job, const BatchViews& views, std::size_t n_views,
+                                  TerrainBatchStats& stats);
+  // The color mesh: the node's measured vertices, from the best view that sees them.
+  void paint_color_mesh(const TextureJob& job, const BatchViews& views, TerrainBatchStats& stats);
+
   TerrainConfig config_;
   GroundSegmenter segmenter_;
   VoxelMap pdb_;
