@@ -80,22 +80,12 @@ void RobotLink::receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind) {
 void RobotLink::receive_stream() {
   const Endpoint robot{config_.robot_host, config_.ports.stream};
   std::vector<std::byte> buffer(256 * 1024);
-  auto note = [&](const std::string& error, bool connected) {
-    const std::lock_guard lock(mutex_);
-    last_error_ = error;
-    stream_connected_ = connected;
-  };
-  auto pause = [&] {
-    std::unique_lock lock(mutex_);
-    wake_.wait_for(lock, config_.reconnect_period, [&] { return stop_.load(); });
-  };
   while (!stop_.load()) {
     std::unique_ptr<TcpConnection> connection;
     try {
       connection = TcpConnection::connect(robot, std::chrono::milliseconds(1000));
     } catch (const IoError& e) {
-      note(std::string("robot stream: ") + e.what(), false);
-      pause();
+      stream_dropped(e);
       continue;
     }
     {
@@ -103,65 +93,88 @@ void RobotLink::receive_stream() {
       stream_connected_ = true;
       ++stream_connects_;
     }
-    RobotStreamReader reader;
     try {
-      while (!stop_.load()) {
-        const std::optional<std::size_t> n = connection->read(buffer, std::chrono::milliseconds(100));
-        if (!n) throw IoError(robot.text() + ": the robot closed the stream");
-        if (*n == 0) continue;
-        const std::int64_t t = now();
-        reader.feed(std::span(buffer).first(*n));
-        while (std::optional<StreamFrame> frame = reader.next()) {
-          if (const auto recorder = recorder_.load()) recorder->frame(*frame);
-          if (frame->type == StreamFrameType::kProfile) {
-            {
-              const std::lock_guard lock(mutex_);
-              profile_frame_ = *frame;
-            }
-            if (config_.profile) continue;  // the operator's own profile wins
-            const std::string_view text(reinterpret_cast<const char*>(frame->payload.data()), frame->payload.size());
-            RobotProfile p = parse_robot_profile(text, "the robot's profile (" + robot.text() + ")");
-            const std::lock_guard lock(mutex_);
-            set_profile(std::move(p));
-            continue;
-          }
-          if (frame->type == StreamFrameType::kStatus) {
-            Diagnostics ignored;
-            if (const auto status = decode_robot_status(frame->payload, ignored, robot.text())) {
-              const std::lock_guard lock(mutex_);
-              status_ = {*status, t};
-            }
-            continue;
-          }
-          Camera c;
-          c.receive_ns = t;
-          c.bytes = frame->payload.size();
-          Diagnostics ignored;
-          std::optional<CameraFrame> f = decode_camera_frame(frame->payload, ignored, robot.text());
-          if (f) {
-            c.image.camera_index = f->camera_index;
-            c.image.stamp_ns = f->stamp_ns;
-            c.sequence = f->sequence;
-            const cv::Mat raw(1, static_cast<int>(f->jpeg.size()), CV_8UC1, f->jpeg.data());
-            c.image.bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
-          }
-          c.malformed = !f || c.image.bgr.empty();
-          {
-            const std::lock_guard lock(mutex_);
-            cameras_.push_back(std::move(c));
-            while (cameras_.size() > 64) cameras_.pop_front();  // the assembler is far behind
-          }
-          wake_.notify_one();
-        }
-      }
+      read_stream(*connection, robot, buffer);
     } catch (const Error& e) {  // IoError, ParseError, ConfigError: drop the connection, make it again
-      note(std::string("robot stream: ") + e.what(), false);
-      pause();
+      stream_dropped(e);
       continue;
     }
     const std::lock_guard lock(mutex_);
     stream_connected_ = false;
   }
+}
+
+void RobotLink::stream_dropped(const Error& e) {
+  {
+    const std::lock_guard lock(mutex_);
+    last_error_ = std::string("robot stream: ") + e.what();
+    stream_connected_ = false;
+  }
+  std::unique_lock lock(mutex_);
+  wake_.wait_for(lock, config_.reconnect_period, [&] { return stop_.load(); });
+}
+
+void RobotLink::read_stream(TcpConnection& connection, const Endpoint& robot, std::span<std::byte> buffer) {
+  RobotStreamReader reader;
+  while (!stop_.load()) {
+    const std::optional<std::size_t> n = connection.read(buffer, std::chrono::milliseconds(100));
+    if (!n) throw IoError(robot.text() + ": the robot closed the stream");
+    if (*n == 0) continue;
+    const std::int64_t t = now();
+    reader.feed(buffer.first(*n));
+    while (std::optional<StreamFrame> frame = reader.next()) {
+      if (const auto recorder = recorder_.load()) recorder->frame(*frame);
+      if (frame->type == StreamFrameType::kProfile) {
+        take_profile(*frame, robot);
+      } else if (frame->type == StreamFrameType::kStatus) {
+        take_status(*frame, t, robot);
+      } else {
+        take_camera(*frame, t, robot);
+      }
+    }
+  }
+}
+
+void RobotLink::take_profile(const StreamFrame& frame, const Endpoint& robot) {
+  {
+    const std::lock_guard lock(mutex_);
+    profile_frame_ = frame;
+  }
+  if (config_.profile) return;  // the operator's own profile wins
+  const std::string_view text(reinterpret_cast<const char*>(frame.payload.data()), frame.payload.size());
+  RobotProfile p = parse_robot_profile(text, "the robot's profile (" + robot.text() + ")");
+  const std::lock_guard lock(mutex_);
+  set_profile(std::move(p));
+}
+
+void RobotLink::take_status(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot) {
+  Diagnostics ignored;
+  if (const auto status = decode_robot_status(frame.payload, ignored, robot.text())) {
+    const std::lock_guard lock(mutex_);
+    status_ = {*status, receive_ns};
+  }
+}
+
+void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot) {
+  Camera c;
+  c.receive_ns = receive_ns;
+  c.bytes = frame.payload.size();
+  Diagnostics ignored;
+  std::optional<CameraFrame> f = decode_camera_frame(frame.payload, ignored, robot.text());
+  if (f) {
+    c.image.camera_index = f->camera_index;
+    c.image.stamp_ns = f->stamp_ns;
+    c.sequence = f->sequence;
+    const cv::Mat raw(1, static_cast<int>(f->jpeg.size()), CV_8UC1, f->jpeg.data());
+    c.image.bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+  }
+  c.malformed = !f || c.image.bgr.empty();
+  {
+    const std::lock_guard lock(mutex_);
+    cameras_.push_back(std::move(c));
+    while (cameras_.size() > 64) cameras_.pop_front();  // the assembler is far behind
+  }
+  wake_.notify_one();
 }
 
 void RobotLink::assemble() {

@@ -16,6 +16,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,6 +29,8 @@
 #include "core/link/udp_socket.hpp"
 
 namespace terrascope {
+
+class TcpConnection;
 
 struct RobotLinkConfig {
   std::string robot_host = "127.0.0.1";  // where the stream is (and where commands go)
@@ -85,6 +88,14 @@ class RobotLink {
   };
   void receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind);
   void receive_stream();
+  // The steps of receive_stream(): why the stream dropped noted, a reconnect period waited
+  // (or until stop()); one connection's frames read until stop() (IoError when the robot
+  // closes it); each kind of frame taken.
+  void stream_dropped(const Error& e);
+  void read_stream(TcpConnection& connection, const Endpoint& robot, std::span<std::byte> buffer);
+  void take_profile(const StreamFrame& frame, const Endpoint& robot);
+  void take_status(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot);
+  void take_camera(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot);
   void assemble();
   void set_profile(RobotProfile profile);
   std::int64_t now() const { return config_.clock(); }
