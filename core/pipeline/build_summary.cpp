@@ -56,8 +56,100 @@ void BuildSummary::add(const BatchReport& r) {
   }
 }
 
+namespace {
+
+using nlohmann::json;
+
+json texture_json(const BuildSummary& s) {
+  return {{"painter", s.painter},
+          {"jobs", s.texture_jobs},
+          {"texels_painted", s.texels_painted},
+          {"textures", s.tdb_textures},
+          {"tdb_bytes", s.tdb_bytes},
+          {"observed_texels", s.tdb_observed_texels},
+          {"raw_image_bytes", s.raw_image_bytes},
+          {"tdb_to_image_ratio", s.raw_image_bytes > 0 ? static_cast<double>(s.tdb_bytes) / static_cast<double>(s.raw_image_bytes) : 0.0}};
+}
+
+json slow_write_json(const BuildSummary::SlowWrite& w) {
+  return {{"map_index", w.map_index},
+          {"write_ms", w.write_ms},
+          {"queue_depth", w.queue_depth},
+          {"voxels_ms", w.parts.voxels_ms},
+          {"compact_ms", w.parts.compact_ms},
+          {"compacted_nodes", w.parts.compacted_nodes},
+          {"compacted_voxels", w.parts.compacted_voxels},
+          {"colors_ms", w.parts.colors_ms},
+          {"textures", w.textures},
+          {"textures_ms", w.parts.textures_ms},
+          {"commit_ms", w.parts.commit_ms}};
+}
+
+json store_json(const BuildSummary& s) {
+  const PagingStats& paging = s.paging;
+  const std::vector<double>& write_ms = s.store_write_ms;
+  json store = {{"map", s.map_path},
+                {"durable_batches", s.durable_batches},
+                {"median_write_ms", median(write_ms)},
+                {"max_write_ms", write_ms.empty() ? 0.0 : *std::max_element(write_ms.begin(), write_ms.end())},
+                {"queue_high_water", s.store_queue_high_water},
+                {"queue_full_waits", s.store_queue_waits},
+                {"max_queue_depth", s.max_store_queue_depth},
+                {"max_resident_nodes", s.max_resident_nodes},
+                {"max_resident_textures", s.max_resident_textures},
+                {"nodes_loaded", paging.nodes_loaded},
+                {"nodes_evicted", paging.nodes_evicted},
+                {"textures_loaded", paging.textures_loaded},
+                {"textures_evicted", paging.textures_evicted},
+                {"texture_writes_deferred", paging.textures_deferred},
+                {"flag_bits_restored", paging.bits_restored},
+                {"restore_reads", paging.restore_reads}};
+  json slowest = json::array();
+  for (const BuildSummary::SlowWrite& w : s.slowest_writes) slowest.push_back(slow_write_json(w));
+  store["slowest_writes"] = slowest;
+  return store;
+}
+
+// Memory over the drive: one sample per rss_mb entry, with what was measured beside it.
+json rss_over_time_json(const BuildSummary& s) {
+  json series = json::array();
+  for (std::size_t i = 0; i < s.rss_mb.size(); ++i) {
+    json sample = {{"t_s", s.rss_mb[i].first}, {"rss_mb", s.rss_mb[i].second}};
+    if (i < s.heap_mb.size()) sample["heap_in_use_mb"] = s.heap_mb[i];
+    if (i < s.embree_mb.size()) sample["embree_mb"] = s.embree_mb[i];
+    if (i < s.residency.size()) {
+      const BuildSummary::Residency& r = s.residency[i];
+      sample["pdb_mb"] = r.pdb_mb;
+      sample["mdb_mb"] = r.mdb_mb;
+      sample["resident_nodes"] = r.nodes;
+      sample["resident_textures"] = r.textures;
+      sample["texture_queue_mb"] = r.texture_queue_mb;
+      sample["keys_mb"] = r.keys_mb;
+      sample["pending_mb"] = r.pending_mb;
+    }
+    series.push_back(sample);
+  }
+  return series;
+}
+
+json median_ms_json(const StageTimes& times) {
+  return {{"read", median(times.read_ms)},
+          {"registration", median(times.registration_ms)},
+          {"segmentation", median(times.segmentation_ms)},
+          {"color", median(times.color_ms)},
+          {"pdb", median(times.pdb_ms)},
+          {"mdb", median(times.mdb_ms)},
+          {"color_mesh", median(times.color_mesh_ms)},
+          {"occlusion", median(times.occlusion_ms)},
+          {"visibility", median(times.visibility_ms)},
+          {"texture", median(times.texture_ms)}};
+}
+
+}  // namespace
+
 std::string BuildSummary::to_json() const {
-  nlohmann::json j;
+  json j;
+  // Totals.
   j["source"] = source;
   j["frames"] = frames;
   j["points_sensed"] = points_sensed;
@@ -80,65 +172,11 @@ std::string BuildSummary::to_json() const {
   j["vertex_views"] = vertex_views;
   j["vertex_views_occluded"] = vertex_views_occluded;
   j["images_seeing_no_ground"] = views_seeing_nothing;
-  j["texture"] = {{"painter", painter},
-                  {"jobs", texture_jobs},
-                  {"texels_painted", texels_painted},
-                  {"textures", tdb_textures},
-                  {"tdb_bytes", tdb_bytes},
-                  {"observed_texels", tdb_observed_texels},
-                  {"raw_image_bytes", raw_image_bytes},
-                  {"tdb_to_image_ratio", raw_image_bytes > 0 ? static_cast<double>(tdb_bytes) / static_cast<double>(raw_image_bytes) : 0.0}};
-  if (!map_path.empty()) {
-    j["store"] = {{"map", map_path},
-                  {"durable_batches", durable_batches},
-                  {"median_write_ms", median(store_write_ms)},
-                  {"max_write_ms", store_write_ms.empty() ? 0.0 : *std::max_element(store_write_ms.begin(), store_write_ms.end())},
-                  {"queue_high_water", store_queue_high_water},
-                  {"queue_full_waits", store_queue_waits},
-                  {"max_queue_depth", max_store_queue_depth},
-                  {"max_resident_nodes", max_resident_nodes},
-                  {"max_resident_textures", max_resident_textures},
-                  {"nodes_loaded", paging.nodes_loaded},
-                  {"nodes_evicted", paging.nodes_evicted},
-                  {"textures_loaded", paging.textures_loaded},
-                  {"textures_evicted", paging.textures_evicted},
-                  {"texture_writes_deferred", paging.textures_deferred},
-                  {"flag_bits_restored", paging.bits_restored},
-                  {"restore_reads", paging.restore_reads}};
-    nlohmann::json slowest = nlohmann::json::array();
-    for (const SlowWrite& w : slowest_writes) {
-      slowest.push_back({{"map_index", w.map_index},
-                         {"write_ms", w.write_ms},
-                         {"queue_depth", w.queue_depth},
-                         {"voxels_ms", w.parts.voxels_ms},
-                         {"compact_ms", w.parts.compact_ms},
-                         {"compacted_nodes", w.parts.compacted_nodes},
-                         {"compacted_voxels", w.parts.compacted_voxels},
-                         {"colors_ms", w.parts.colors_ms},
-                         {"textures", w.textures},
-                         {"textures_ms", w.parts.textures_ms},
-                         {"commit_ms", w.parts.commit_ms}});
-    }
-    j["store"]["slowest_writes"] = slowest;
-  }
+  // Sections.
+  j["texture"] = texture_json(*this);
+  if (!map_path.empty()) j["store"] = store_json(*this);
   if (!rss_mb.empty()) {
-    nlohmann::json series = nlohmann::json::array();
-    for (std::size_t i = 0; i < rss_mb.size(); ++i) {
-      nlohmann::json sample = {{"t_s", rss_mb[i].first}, {"rss_mb", rss_mb[i].second}};
-      if (i < heap_mb.size()) sample["heap_in_use_mb"] = heap_mb[i];
-      if (i < embree_mb.size()) sample["embree_mb"] = embree_mb[i];
-      if (i < residency.size()) {
-        sample["pdb_mb"] = residency[i].pdb_mb;
-        sample["mdb_mb"] = residency[i].mdb_mb;
-        sample["resident_nodes"] = residency[i].nodes;
-        sample["resident_textures"] = residency[i].textures;
-        sample["texture_queue_mb"] = residency[i].texture_queue_mb;
-        sample["keys_mb"] = residency[i].keys_mb;
-        sample["pending_mb"] = residency[i].pending_mb;
-      }
-      series.push_back(sample);
-    }
-    j["rss_over_time"] = series;
+    j["rss_over_time"] = rss_over_time_json(*this);
     // The flat-memory figure: the growth of resident memory after the first two minutes.
     double at2 = -1, peak = 0;
     for (const auto& [t, mb] : rss_mb) {
@@ -147,19 +185,11 @@ std::string BuildSummary::to_json() const {
     }
     if (at2 >= 0) j["rss_growth_after_2_min_mb"] = peak - at2;
   }
+  // Times.
   j["log_duration_s"] = log_duration_s;
   j["wall_s"] = wall_s;
   j["real_time_factor"] = real_time_factor();
-  j["median_ms"] = {{"read", median(times.read_ms)},
-                    {"registration", median(times.registration_ms)},
-                    {"segmentation", median(times.segmentation_ms)},
-                    {"color", median(times.color_ms)},
-                    {"pdb", median(times.pdb_ms)},
-                    {"mdb", median(times.mdb_ms)},
-                    {"color_mesh", median(times.color_mesh_ms)},
-                    {"occlusion", median(times.occlusion_ms)},
-                    {"visibility", median(times.visibility_ms)},
-                    {"texture", median(times.texture_ms)}};
+  j["median_ms"] = median_ms_json(times);
   return j.dump(2);
 }
 
