@@ -45,6 +45,52 @@ std::array<std::byte, velodyne::kPositionPacketBytes> position_packet_of(const N
   return encode_position_packet(fix, us);
 }
 
+// Each UDP stream has its own faults (reordering happens within a stream), seeded apart.
+LinkFaults faults_for(const LinkFaultConfig& faults, std::uint64_t index) {
+  LinkFaultConfig f = faults;
+  f.seed = faults.seed * 4 + index;
+  return LinkFaults(f);
+}
+
+// A restart at `restart_at` (drive time; < 0: none) keeps the robot down at drive time `t`.
+bool restarting(std::int64_t restart_at, std::int64_t t) {
+  return restart_at >= 0 && t >= restart_at && t < restart_at + kRestartPauseNs;
+}
+
+// One thing a batch sends.
+struct Item {
+  std::int64_t stamp_ns;
+  int kind;  // 0 packet, 1 nav, 2 position, 3 camera
+  std::size_t index;
+};
+
+// Everything the batch sends, in time order: its LiDAR packets, its navigation samples newer
+// than `last_nav_ns`, a position packet (when it has navigation) and its images.
+std::vector<Item> items_in_time_order(const std::vector<SimPacket>& packets, const SensorBatch& batch,
+                                      std::int64_t last_nav_ns) {
+  std::vector<Item> items;
+  for (std::size_t k = 0; k < packets.size(); ++k) items.push_back({packets[k].stamp_ns, 0, k});
+  for (std::size_t k = 0; k < batch.nav.size(); ++k) {
+    if (batch.nav[k].stamp_ns > last_nav_ns) items.push_back({batch.nav[k].stamp_ns, 1, k});
+  }
+  if (!batch.nav.empty()) items.push_back({batch.stamp_ns, 2, 0});
+  for (std::size_t k = 0; k < batch.images.size(); ++k) items.push_back({batch.images[k].stamp_ns, 3, k});
+  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.stamp_ns < b.stamp_ns; });
+  return items;
+}
+
+CameraFrame camera_frame_of(const CameraImage& image, std::uint32_t sequence, int jpeg_quality) {
+  std::vector<std::uint8_t> jpeg;
+  cv::imencode(".jpg", image.bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+  CameraFrame f;
+  f.camera_index = image.camera_index;
+  f.sequence = sequence;
+  f.stamp_ns = image.stamp_ns;
+  f.jpeg.resize(jpeg.size());
+  std::memcpy(f.jpeg.data(), jpeg.data(), jpeg.size());
+  return f;
+}
+
 }  // namespace
 
 struct SimRobot::Impl {
@@ -144,6 +190,141 @@ struct SimRobot::Impl {
     }
     if (config.drive == DriveMode::kCommands || emergency) vehicle.stop();
   }
+
+  // The state of one run(): the drive, when it started and the sequence numbers it sends.
+  struct Drive {
+    LinkFaults lidar_faults, nav_faults, position_faults;
+    std::int64_t start_ns;
+    Steady::time_point start_steady;
+    SimSource sim;
+    bool driving = false;
+    bool restarted = false;
+    std::int64_t last_nav_ns = INT64_MIN;
+    std::vector<std::uint32_t> camera_sequence;
+    std::uint64_t nav_sequence = 0;
+
+    explicit Drive(const SimRobotConfig& config)
+        : lidar_faults(faults_for(config.faults, 0)),
+          nav_faults(faults_for(config.faults, 1)),
+          position_faults(faults_for(config.faults, 2)),
+          start_ns(config.clock()),
+          start_steady(Steady::now()),
+          sim(sim_config(config.sim, start_ns)),
+          camera_sequence(sim.rig()->cameras.size(), 0) {
+      if (config.drive == DriveMode::kCommands) sim.vehicle().park();
+    }
+    static SimConfig sim_config(SimConfig sc, std::int64_t start_ns) {
+      sc.start_stamp_ns = start_ns;
+      sc.nav_lookahead_s = 0.0;  // it drives by commands that have not come yet
+      return sc;
+    }
+  };
+
+  // Batch i of the drive: each thing it sends at its time, twice a second the robot's status.
+  void send_batch(Drive& d, std::size_t i) {
+    steer(d.sim.vehicle(), d.driving);
+    const SensorBatch batch = d.sim.read(i);
+    for (const Item& item : items_in_time_order(d.sim.packets(), batch, d.last_nav_ns)) send_item(d, batch, item);
+    if (i % 5 == 4 && !link_down.load()) {  // twice a second: what the gate made of the commands
+      queue_frame(encode_status_frame(status(d)));
+    }
+    const std::lock_guard lock(mutex);
+    ++stats.batches;
+    stats.packets += d.sim.packets().size();
+    stats.faults = d.lidar_faults.counts();
+    stats.speed_mps = d.sim.vehicle().speed_mps();
+  }
+
+  void send_item(Drive& d, const SensorBatch& batch, const Item& item) {
+    const std::int64_t t = item.stamp_ns - d.start_ns;  // stream time
+    wait_until(d.start_steady + std::chrono::nanoseconds(t + config.faults.delay_ns));
+    if (item.kind == 1) d.last_nav_ns = batch.nav[item.index].stamp_ns;
+    // A restart: the robot's software is down for a while (the vehicle drives on), then
+    // comes back with its counters from zero and its stream listening anew.
+    if (restarting(config.restart_at_ns, t)) {
+      restart(d);
+      return;
+    }
+    link_down.store(d.lidar_faults.in_outage(t));
+    switch (item.kind) {
+      case 0:
+        send_udp(config.ports.lidar, d.sim.packets()[item.index].payload, d.lidar_faults, t);
+        break;
+      case 1:
+        send_nav(d, batch.nav[item.index], t);
+        break;
+      case 2:
+        send_position(d, batch, t);
+        break;
+      default:
+        send_camera(d, batch.images[item.index], t);
+        break;
+    }
+  }
+
+  // Sleeps until `due`, or notes how late the robot is.
+  void wait_until(Steady::time_point due) {
+    const auto now = Steady::now();
+    if (due > now) {
+      std::this_thread::sleep_until(due);
+    } else {
+      const std::lock_guard lock(mutex);
+      stats.late_ms_max = std::max(stats.late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
+    }
+  }
+
+  void restart(Drive& d) {
+    link_down.store(true);
+    if (!d.restarted) {
+      d.restarted = true;
+      const std::lock_guard lock(mutex);
+      ++stats.restarts;
+    }
+    d.nav_sequence = 0;
+    std::fill(d.camera_sequence.begin(), d.camera_sequence.end(), 0U);
+  }
+
+  void send_nav(Drive& d, const NavSample& sample, std::int64_t t) {
+    NavDatagram n;
+    n.sequence = d.nav_sequence++;
+    n.sample = sample;
+    n.position_sigma_m = {0.02F, 0.02F, 0.04F};
+    n.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
+    send_udp(config.ports.nav, encode_nav_datagram(n), d.nav_faults, t);
+    {
+      const std::lock_guard lock(mutex);
+      ++stats.nav_datagrams;
+    }
+    steer(d.sim.vehicle(), d.driving);  // 100 Hz: the dead man acts within 10 ms
+  }
+
+  // The position packet of the batch's navigation sample nearest its time.
+  void send_position(Drive& d, const SensorBatch& batch, std::int64_t t) {
+    const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
+      return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
+    });
+    send_udp(config.ports.position, position_packet_of(*nearest, d.sim.vehicle().speed_mps()), d.position_faults, t);
+    const std::lock_guard lock(mutex);
+    ++stats.position_packets;
+  }
+
+  void send_camera(Drive& d, const CameraImage& image, std::int64_t t) {
+    if (d.lidar_faults.in_outage(t)) return;
+    const std::uint32_t sequence = d.camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
+    queue_frame(encode_camera_frame(camera_frame_of(image, sequence, config.jpeg_quality)));
+    const std::lock_guard lock(mutex);
+    ++stats.camera_frames;
+  }
+
+  RobotStatus status(Drive& d) {
+    const std::lock_guard lock(mutex);
+    const CommandGateCounts& c = gate.counts();
+    return {.accepted = c.accepted, .malformed = c.malformed, .forged = c.forged, .replayed = c.replayed,
+            .out_of_order = c.out_of_order, .stale = c.stale,
+            .dead_man_stops = static_cast<std::uint32_t>(stats.dead_man_stops),
+            .emergency_stopped = gate.emergency_stopped(), .driving = d.driving,
+            .speed_mps = static_cast<float>(d.sim.vehicle().speed_mps())};
+  }
 };
 
 SimRobot::SimRobot(SimRobotConfig config) {
@@ -176,133 +357,8 @@ void SimRobot::run() {
   Impl& m = *impl_;
   std::thread commands([&] { m.serve_commands(); });
   std::thread stream([&] { m.serve_stream(); });
-  // Each UDP stream has its own faults (reordering happens within a stream), seeded apart.
-  auto faults_for = [&](std::uint64_t index) {
-    LinkFaultConfig f = m.config.faults;
-    f.seed = m.config.faults.seed * 4 + index;
-    return LinkFaults(f);
-  };
-  LinkFaults lidar_faults = faults_for(0), nav_faults = faults_for(1), position_faults = faults_for(2);
-  const std::int64_t start_ns = m.config.clock();
-  const Steady::time_point start_steady = Steady::now();
-  const std::int64_t restart_at = m.config.restart_at_ns;
-  auto restarting = [&](std::int64_t t) { return restart_at >= 0 && t >= restart_at && t < restart_at + kRestartPauseNs; };
-  SimConfig sc = m.config.sim;
-  sc.start_stamp_ns = start_ns;
-  sc.nav_lookahead_s = 0.0;  // it drives by commands that have not come yet
-  SimSource sim(sc);
-  bool driving = false;
-  bool restarted = false;
-  if (m.config.drive == DriveMode::kCommands) sim.vehicle().park();
-  std::int64_t last_nav_ns = INT64_MIN;
-  std::vector<std::uint32_t> camera_sequence(sim.rig()->cameras.size(), 0);
-  std::uint64_t nav_sequence = 0;
-  for (std::size_t i = 0; i < sim.size() && !m.stop.load(); ++i) {
-    m.steer(sim.vehicle(), driving);
-    const SensorBatch batch = sim.read(i);
-    // Everything the batch sends, in time order.
-    struct Item {
-      std::int64_t stamp_ns;
-      int kind;  // 0 packet, 1 nav, 2 position, 3 camera
-      std::size_t index;
-    };
-    std::vector<Item> items;
-    for (std::size_t k = 0; k < sim.packets().size(); ++k) items.push_back({sim.packets()[k].stamp_ns, 0, k});
-    for (std::size_t k = 0; k < batch.nav.size(); ++k) {
-      if (batch.nav[k].stamp_ns > last_nav_ns) items.push_back({batch.nav[k].stamp_ns, 1, k});
-    }
-    if (!batch.nav.empty()) items.push_back({batch.stamp_ns, 2, 0});
-    for (std::size_t k = 0; k < batch.images.size(); ++k) items.push_back({batch.images[k].stamp_ns, 3, k});
-    std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.stamp_ns < b.stamp_ns; });
-    for (const Item& item : items) {
-      const std::int64_t t = item.stamp_ns - start_ns;  // stream time
-      const auto due = start_steady + std::chrono::nanoseconds(t + m.config.faults.delay_ns);
-      const auto now = Steady::now();
-      if (due > now) {
-        std::this_thread::sleep_until(due);
-      } else {
-        const std::lock_guard lock(m.mutex);
-        m.stats.late_ms_max = std::max(m.stats.late_ms_max, std::chrono::duration<double, std::milli>(now - due).count());
-      }
-      if (item.kind == 1) last_nav_ns = batch.nav[item.index].stamp_ns;
-      // A restart: the robot's software is down for a while (the vehicle drives on), then
-      // comes back with its counters from zero and its stream listening anew.
-      if (restarting(t)) {
-        m.link_down.store(true);
-        if (!restarted) {
-          restarted = true;
-          const std::lock_guard lock(m.mutex);
-          ++m.stats.restarts;
-        }
-        nav_sequence = 0;
-        std::fill(camera_sequence.begin(), camera_sequence.end(), 0U);
-        continue;
-      }
-      m.link_down.store(lidar_faults.in_outage(t));
-      switch (item.kind) {
-        case 0:
-          m.send_udp(m.config.ports.lidar, sim.packets()[item.index].payload, lidar_faults, t);
-          break;
-        case 1: {
-          NavDatagram d;
-          d.sequence = nav_sequence++;
-          d.sample = batch.nav[item.index];
-          d.position_sigma_m = {0.02F, 0.02F, 0.04F};
-          d.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
-          m.send_udp(m.config.ports.nav, encode_nav_datagram(d), nav_faults, t);
-          {
-            const std::lock_guard lock(m.mutex);
-            ++m.stats.nav_datagrams;
-          }
-          m.steer(sim.vehicle(), driving);  // 100 Hz: the dead man acts within 10 ms
-          break;
-        }
-        case 2: {
-          const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
-            return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
-          });
-          m.send_udp(m.config.ports.position, position_packet_of(*nearest, sim.vehicle().speed_mps()), position_faults, t);
-          const std::lock_guard lock(m.mutex);
-          ++m.stats.position_packets;
-          break;
-        }
-        default: {
-          if (lidar_faults.in_outage(t)) break;
-          const CameraImage& image = batch.images[item.index];
-          std::vector<std::uint8_t> jpeg;
-          cv::imencode(".jpg", image.bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, m.config.jpeg_quality});
-          CameraFrame f;
-          f.camera_index = image.camera_index;
-          f.sequence = camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
-          f.stamp_ns = image.stamp_ns;
-          f.jpeg.resize(jpeg.size());
-          std::memcpy(f.jpeg.data(), jpeg.data(), jpeg.size());
-          m.queue_frame(encode_camera_frame(f));
-          const std::lock_guard lock(m.mutex);
-          ++m.stats.camera_frames;
-          break;
-        }
-      }
-    }
-    if (i % 5 == 4 && !m.link_down.load()) {  // twice a second: what the gate made of the commands
-      RobotStatus status;
-      {
-        const std::lock_guard lock(m.mutex);
-        const CommandGateCounts& c = m.gate.counts();
-        status = {.accepted = c.accepted, .malformed = c.malformed, .forged = c.forged, .replayed = c.replayed,
-                  .out_of_order = c.out_of_order, .stale = c.stale,
-                  .dead_man_stops = static_cast<std::uint32_t>(m.stats.dead_man_stops),
-                  .emergency_stopped = m.gate.emergency_stopped(), .driving = driving,
-                  .speed_mps = static_cast<float>(sim.vehicle().speed_mps())};
-      }
-      m.queue_frame(encode_status_frame(status));
-    }
-    const std::lock_guard lock(m.mutex);
-    ++m.stats.batches;
-    m.stats.packets += sim.packets().size();
-        m.stats.faults = lidar_faults.counts();
-    m.stats.speed_mps = sim.vehicle().speed_mps();
-  }
+  Impl::Drive drive(m.config);
+  for (std::size_t i = 0; i < drive.sim.size() && !m.stop.load(); ++i) m.send_batch(drive, i);
   m.stop.store(true);
   m.wake.notify_all();
   commands.join();
