@@ -14,6 +14,7 @@
 #include "app/cli_enum_options.hpp"
 #include "core/pipeline/build_summary.hpp"
 #include "core/base/error.hpp"
+#include "core/base/output_paths.hpp"
 #include "core/pipeline/source_registry.hpp"
 #include "sim/drives.hpp"
 #include "core/pipeline/terrain_pipeline.hpp"
@@ -25,13 +26,16 @@ namespace terrascope::cli {
 namespace fs = std::filesystem;
 
 void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
-  auto* out = cmd.add_option("--out", args.out_dir, "Folder for voxels.ply, ground.glb and summary.json");
+  auto* out = cmd.add_option("--out", args.out_dir,
+                             "Folder for voxels.ply, ground.glb and summary.json (--out or --map is required)");
   auto* map = cmd.add_option("--map", args.map_path,
                              "Write the map to this terrain store (created, or continued when it holds a map); "
-                             "memory stays flat, nodes are paged");
+                             "memory stays flat, nodes are paged (--out or --map is required)");
   cmd.callback([out, map] {
     if (out->count() == 0 && map->count() == 0) throw CLI::RequiredError("--out or --map");
   });
+  cmd.add_flag("--force", args.force,
+               "Write into an --out folder that holds files: what build writes there is replaced, the rest kept");
   cmd.add_option("--voxel-size", args.voxel_size_m,
                  "Voxel size μ in metres, the map's grid (default 0.1; a continued map keeps its own)")
       ->check(CLI::Range(0.02, 1.0));
@@ -56,7 +60,7 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
 void add_build_command(CLI::App& app, BuildArgs& args) {
   CLI::App* cmd =
       app.add_subcommand("build", "Build the terrain (PDB voxels, MDB ground mesh) from a log and export it");
-  auto* input = cmd->add_option("input", args.input, "The log to map: " + accepted_inputs() + " (not a map)");
+  auto* input = cmd->add_option("input", args.input, "The log to map: " + accepted_logs());
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
@@ -114,11 +118,27 @@ void sample_memory(BuildSummary& summary, const BatchReport* report) {
 
 }  // namespace
 
+const std::vector<std::string>& terrain_output_names() {
+  static const std::vector<std::string> names{"voxels.ply", "ground.glb", "ground-colormesh.glb", "ground.obj",
+                                              "ground.mtl", "textures", "summary.json", "link.json"};
+  return names;
+}
+
+void check_build_outputs(const BuildArgs& args, const std::vector<fs::path>& inputs) {
+  if (!args.out_dir.empty()) prepare_output_folder(args.out_dir, inputs, args.force, terrain_output_names());
+  for (const std::string& file : {args.map_path, args.top_view_path, args.color_mesh_top_view_path}) {
+    if (!file.empty()) check_output_file(file, inputs);
+  }
+}
+
 int run_build(const BuildArgs& args) {
   if (args.input.empty() && args.sim_seconds <= 0.0) {
-    std::cerr << "build: give a log (" << accepted_inputs() << ") or --sim SECONDS\n";
+    std::cerr << "build: give a log (" << accepted_logs() << ") or --sim SECONDS\n";
     return 2;
   }
+  // The input is one of the kinds, and every output can be written, before any work.
+  if (!args.input.empty()) (void)identify_input(args.input);
+  check_build_outputs(args, args.input.empty() ? std::vector<fs::path>{} : std::vector<fs::path>{args.input});
   std::unique_ptr<BatchSource> source = open_source(args);
   // A log of a kind that holds no camera images maps without a texture stage, as the application
   // plays it.
@@ -134,11 +154,6 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
                       const std::function<void(const BatchReport&)>& also) {
   BatchSource* source = &source_ref;
   const fs::path out_dir(args.out_dir);
-  if (!args.out_dir.empty()) {
-    std::error_code ec;
-    fs::create_directories(out_dir, ec);
-    if (ec) throw IoError(out_dir.string() + ": cannot create the output folder: " + ec.message());
-  }
 
   PipelineConfig config;
   config.mode = mode;

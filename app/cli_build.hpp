@@ -5,7 +5,9 @@
 // optionally top-view images; with --map the terrain store (paging, durable batches).
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
+#include <vector>
 #include <optional>
 #include <string>
 
@@ -38,7 +40,13 @@ struct BuildArgs {
   std::string color_mesh_top_view_path;  // the color mesh's top view, for comparisons
   bool no_color = false;
   bool quiet = false;
+  bool force = false;  // replace an earlier run's outputs in --out
 };
+
+// What build and export write into --out (removed first with --force).
+const std::vector<std::string>& terrain_output_names();
+// Every output of `args` checked before the work starts (core/base/output_paths.hpp).
+void check_build_outputs(const BuildArgs& args, const std::vector<std::filesystem::path>& inputs);
 
 void add_build_command(CLI::App& app, BuildArgs& args);
 // The terrain options of `build` (what `live` shares with it).

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_output.hpp"
+#include "core/base/output_paths.hpp"
 #include "core/link/live_source.hpp"
 #include "core/link/robot_link.hpp"
 
@@ -59,6 +60,9 @@ int run_live(const LiveArgs& args) {
     config.profile = read_robot_profile(args.profile_path);
     config.ports = args.ports;  // the command line's ports, which default to the standard ones
   }
+  // Every output can be written, before the link opens.
+  check_build_outputs(args.build, {});
+  if (!args.record_dir.empty()) prepare_output_folder(args.record_dir, {}, false, {});
   RobotLink link(config);
   std::shared_ptr<LinkRecorder> recorder;
   if (!args.record_dir.empty()) {

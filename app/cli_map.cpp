@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_output.hpp"
+#include "app/cli_build.hpp"
+#include "core/base/output_paths.hpp"
 #include "core/store/map_store.hpp"
 #include "core/pipeline/map_export.hpp"
 
@@ -22,6 +24,8 @@ void add_map_commands(CLI::App& app, MapCommands& c) {
   c.export_cmd = app.add_subcommand("export", "Write the PLY / glb / OBJ exports of a map file");
   c.export_cmd->add_option("map", c.exported.map_path, "Map file (.terrain)")->required();
   c.export_cmd->add_option("--out", c.exported.out_dir, "Folder for the exports")->required();
+  c.export_cmd->add_flag("--force", c.exported.force,
+                         "Write into an --out folder that holds files: the exports there are replaced, the rest kept");
   c.export_cmd->add_option("--at", c.exported.at_s, "The terrain as it was this many seconds after the map's first batch")
       ->check(CLI::NonNegativeNumber);
   c.export_cmd->add_option("--top-view", c.exported.top_view_path, "Also write a top-down image (PNG)");
@@ -88,6 +92,9 @@ int run_verify(const MapArgs& args) {
 
 int run_export(const MapArgs& args) {
   const MapStore store(args.map_path, MapOpen::kView);
+  const std::vector<std::filesystem::path> inputs{args.map_path};
+  prepare_output_folder(args.out_dir, inputs, args.force, terrain_output_names());
+  if (!args.top_view_path.empty()) check_output_file(args.top_view_path, inputs);
   MapMoment at;
   if (args.at_s >= 0) at.seconds_after_start = args.at_s;
   const MapExportCounts n = export_map(store, at, args.out_dir, MapExportOptions{.top_view_path = args.top_view_path});

@@ -17,6 +17,7 @@ struct MapArgs {
   std::string json_path;
   double at_s = -1.0;  // export: seconds after the map's first batch; < 0: the latest state
   std::string top_view_path;
+  bool force = false;  // export: replace the exports in a folder that holds files
 };
 
 struct MapCommands {

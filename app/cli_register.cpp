@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli_output.hpp"
+#include "core/base/output_paths.hpp"
 #include "core/pipeline/source_registry.hpp"
 #include "core/export/ply_writer.hpp"
 #include "core/pipeline/registration_run.hpp"
@@ -16,7 +17,7 @@ namespace terrascope::cli {
 
 void add_register_command(CLI::App& app, RegisterArgs& args) {
   CLI::App* cmd = app.add_subcommand("register", "Register LiDAR sweeps into the voxel flag map (Eq. 1, Eq. 2)");
-  auto* input = cmd->add_option("input", args.input, "The log to register: " + accepted_inputs() + " (not a map)");
+  auto* input = cmd->add_option("input", args.input, "The log to register: " + accepted_logs());
   auto* sim = cmd->add_option("--sim", args.sim_seconds, "Run the simulated robot in-process for SECONDS instead")
                   ->check(CLI::PositiveNumber);
   input->excludes(sim);
@@ -28,8 +29,14 @@ void add_register_command(CLI::App& app, RegisterArgs& args) {
 
 int run_register(const RegisterArgs& args) {
   if (args.input.empty() && args.sim_seconds <= 0.0) {
-    std::cerr << "register: give a log (" << accepted_inputs() << ") or --sim SECONDS\n";
+    std::cerr << "register: give a log (" << accepted_logs() << ") or --sim SECONDS\n";
     return 2;
+  }
+  // The outputs can be written, before any work.
+  const std::vector<std::filesystem::path> inputs =
+      args.input.empty() ? std::vector<std::filesystem::path>{} : std::vector<std::filesystem::path>{args.input};
+  for (const std::string& file : {args.json_path, args.ply_path}) {
+    if (!file.empty()) check_output_file(file, inputs);
   }
   std::unique_ptr<BatchSource> source;
   if (args.sim_seconds > 0.0) {

@@ -33,6 +33,7 @@ int run_gl_info() {
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
   CLI::App app{"Terrascope headless tool", "terrascope-cli"};
+  app.option_defaults()->always_capture_default();  // every option's help shows its default
   app.require_subcommand(1);
   terrascope::cli::RegisterArgs register_args;
   terrascope::cli::add_register_command(app, register_args);

@@ -25,6 +25,7 @@
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
   CLI::App app{"Terrascope: live photo-textured terrain for robot operators", "terrascope"};
+  app.option_defaults()->always_capture_default();  // every option's help shows its default
   std::string input, screenshot;
   terrascope::gpu::TextureBackend texture = terrascope::gpu::TextureBackend::kAuto;
   double sim_seconds = 120.0, speed = 1.0, seek_s = -1.0;

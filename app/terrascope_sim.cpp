@@ -318,6 +318,7 @@ int run_replay(const ReplayArgs& args) {
 int main(int argc, char** argv) {
   terrascope::configure_allocator_for_streaming();
   CLI::App app{"Terrascope simulated robot", "terrascope-sim"};
+  app.option_defaults()->always_capture_default();  // every option's help shows its default
   app.require_subcommand(1);
   double t_s = 10.0;
   std::string out_dir = "snapshot";

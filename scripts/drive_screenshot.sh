@@ -2,9 +2,27 @@
 # Drives the simulated robot for a minute in the application under Xvfb with scripted key
 # presses (xdotool), then saves a screenshot: the by-eye check of live teleoperation.
 #   scripts/drive_screenshot.sh OUT.png [TERRASCOPE]
+# Without TERRASCOPE: the release build (the README's first command), else the dev build.
 set -euo pipefail
+if (($# < 1)); then
+  echo "usage: $0 OUT.png [TERRASCOPE]" >&2
+  exit 2
+fi
 out=$1
-app=${2:-$(cd "$(dirname "$0")/.." && pwd)/build/dev/app/terrascope}
+root=$(cd "$(dirname "$0")/.." && pwd)
+app=${2:-}
+if [[ -z $app ]]; then
+  for build in release dev; do
+    if [[ -x $root/build/$build/app/terrascope ]]; then
+      app=$root/build/$build/app/terrascope
+      break
+    fi
+  done
+fi
+if [[ -z $app || ! -x $app ]]; then
+  echo "$0: no terrascope to run (${app:-neither build/release nor build/dev has one}): run the README's first command" >&2
+  exit 1
+fi
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/xdg-$UID}
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 xvfb-run -a -s '-screen 0 1280x800x24' bash -c '

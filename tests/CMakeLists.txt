@@ -26,6 +26,7 @@ add_executable(terrascope_core_tests
   unit/test_sim_source.cpp
   unit/test_recording.cpp
   unit/test_source_registry.cpp
+  unit/test_output_paths.cpp
   unit/test_outputs.cpp
   unit/test_exports.cpp
   unit/test_texture_exports.cpp
@@ -116,6 +117,10 @@ endif()
 add_test(NAME cli.usage
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim> -DGUI=${gui_program}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_usage_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/usage.cmake)
+
+add_test(NAME cli.outputs
+  COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_outputs_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs.cmake)
 
 add_test(NAME cli.map
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>

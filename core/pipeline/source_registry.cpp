@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 #include "core/link/link_recording.hpp"
 #include "core/logs/kitti_raw_reader.hpp"
@@ -68,14 +69,25 @@ const InputKindInfo& input_kind_info(InputKind kind) {
   return kKinds[static_cast<std::size_t>(kind)];
 }
 
-std::string accepted_inputs() {
+namespace {
+
+std::string phrase(bool with_map) {
+  std::vector<std::string_view> parts;
+  for (const InputKindInfo& k : kKinds) {
+    if (with_map || k.kind != InputKind::kMap) parts.push_back(k.what);
+  }
   std::string s;
-  for (std::size_t i = 0; i < kKinds.size(); ++i) {
-    if (i > 0) s += i + 1 == kKinds.size() ? ", or " : ", ";
-    s += kKinds[i].what;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (i > 0) s += i + 1 == parts.size() ? ", or " : ", ";
+    s += parts[i];
   }
   return s;
 }
+
+}  // namespace
+
+std::string accepted_inputs() { return phrase(true); }
+std::string accepted_logs() { return phrase(false); }
 
 InputKind identify_input(const std::filesystem::path& path) {
   std::error_code ec;

@@ -34,6 +34,8 @@ const std::array<InputKindInfo, 4>& input_kinds();
 const InputKindInfo& input_kind_info(InputKind kind);
 // Every kind, as one phrase: "a KITTI raw drive folder (…), …, or a map file (.terrain)".
 std::string accepted_inputs();
+// The kinds that are logs (all but the map file), as one phrase, for the commands that map logs.
+std::string accepted_logs();
 
 // A path that is no input Terrascope reads.
 class InputError : public Error {

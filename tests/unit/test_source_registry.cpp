@@ -137,6 +137,9 @@ TEST_F(SourceRegistry, TheKindsAreListedInOrderAsOnePhrase) {
             "a KITTI raw drive folder (velodyne_points/ and oxts/; a simulator recording is one), a robot link "
             "recording folder (profile.toml and link.pcap), a Velodyne capture (.pcap or .pcapng), or a map file "
             "(.terrain)");
+  EXPECT_EQ(accepted_logs(),
+            "a KITTI raw drive folder (velodyne_points/ and oxts/; a simulator recording is one), a robot link "
+            "recording folder (profile.toml and link.pcap), or a Velodyne capture (.pcap or .pcapng)");
   for (const InputKindInfo& k : input_kinds()) EXPECT_EQ(&input_kind_info(k.kind), &k);
 }
 
