@@ -73,6 +73,8 @@ class GroundSegmenter {
   };
 
  private:
+  class LocalPass;  // classify_local()'s steps over one batch's patches (ground_segmentation.cpp)
+
   void classify_global(std::span<const NewVoxel> voxels, const Eigen::Vector3d& sensor_world_m,
                        std::vector<VoxelClass>& out) const;
   void classify_local(std::span<const NewVoxel> voxels, const Eigen::Vector3d& sensor_world_m, const GroundMesh* mdb,
