@@ -49,6 +49,88 @@ KeyRange leaving_keys(std::int64_t old_c, std::int64_t new_c, std::int64_t half)
   return {0, 0};
 }
 
+// Eq. 1 relative to L_0 and already in voxel units, for the points of one pose:
+// u = (R·p + L − L_0)/μ + (w, d, h), so that Eq. 2's floor(x'/μ + w) is a truncation of u.x and
+// the window test is 0 ≤ u < 2w. FlagMap::insert's inner loops run on its inline members.
+class WindowFrame {
+ public:
+  WindowFrame(const FlagMapConfig& config, const VoxelKey& center, const Eigen::Isometry3d& T_world_lidar)
+      : mu_(config.voxel_size_m),
+        nx_(2 * std::int64_t{config.half_extent_x}),
+        ny_(2 * std::int64_t{config.half_extent_y}),
+        nz_(2 * std::int64_t{config.half_extent_z}),
+        ox_(floor_mod(center.x - config.half_extent_x, nx_)),
+        oy_(floor_mod(center.y - config.half_extent_y, ny_)),
+        oz_(floor_mod(center.z - config.half_extent_z, nz_)),
+        k0_{static_cast<std::int32_t>(center.x - config.half_extent_x),
+            static_cast<std::int32_t>(center.y - config.half_extent_y),
+            static_cast<std::int32_t>(center.z - config.half_extent_z)} {
+    const double inv_mu = 1.0 / mu_;
+    const Eigen::Matrix3d A = T_world_lidar.linear() * inv_mu;
+    const Eigen::Vector3d half(config.half_extent_x, config.half_extent_y, config.half_extent_z);
+    const Eigen::Vector3d center_m(center.x * mu_, center.y * mu_, center.z * mu_);  // L_0
+    const Eigen::Vector3d b = (T_world_lidar.translation() - center_m) * inv_mu + half;
+    a00_ = A(0, 0), a01_ = A(0, 1), a02_ = A(0, 2), a10_ = A(1, 0), a11_ = A(1, 1), a12_ = A(1, 2);
+    a20_ = A(2, 0), a21_ = A(2, 1), a22_ = A(2, 2), b0_ = b.x(), b1_ = b.y(), b2_ = b.z();
+    L0_ = center_m - half * mu_;
+  }
+
+  struct Index {
+    std::uint64_t v;  // the bit of the point's voxel (of voxel 0 when outside)
+    bool inside;      // false outside the window or not finite
+  };
+  // Eq. 2 on the torus, branch-free.
+  Index toroidal_index(const LidarPoint& q) const {
+    const auto [ux, uy, uz] = to_window(q);
+    // Written so that NaN fails the test too; outside points index voxel 0 and are flagged.
+    const auto nx = static_cast<double>(nx_);
+    const auto ny = static_cast<double>(ny_);
+    const auto nz = static_cast<double>(nz_);
+    const bool inside = ux >= 0.0 && ux < nx && uy >= 0.0 && uy < ny && uz >= 0.0 && uz < nz;
+    std::int64_t tx = static_cast<std::int64_t>(inside ? ux : 0.0) + ox_;
+    std::int64_t ty = static_cast<std::int64_t>(inside ? uy : 0.0) + oy_;
+    std::int64_t tz = static_cast<std::int64_t>(inside ? uz : 0.0) + oz_;
+    tx -= (tx >= nx_) ? nx_ : 0;
+    ty -= (ty >= ny_) ? ny_ : 0;
+    tz -= (tz >= nz_) ? nz_ : 0;
+    return {static_cast<std::uint64_t>((ty * nx_ + tx) * nz_ + tz), inside};
+  }
+
+  // Appends the new voxel that point q (inside the window) opens, with its key, position and
+  // intensity.
+  NewVoxel& append(std::vector<NewVoxel>& out, const LidarPoint& q) const {
+    const auto [ux, uy, uz] = to_window(q);
+    NewVoxel& nv = out.emplace_back();
+    nv.key = {k0_.x + static_cast<std::int32_t>(ux), k0_.y + static_cast<std::int32_t>(uy),
+              k0_.z + static_cast<std::int32_t>(uz)};
+    nv.x_m = static_cast<float>(L0_.x() + ux * mu_);
+    nv.y_m = static_cast<float>(L0_.y() + uy * mu_);
+    nv.z_m = static_cast<float>(L0_.z() + uz * mu_);
+    nv.intensity = q.intensity;
+    return nv;
+  }
+
+ private:
+  struct WindowCoords {
+    double x, y, z;
+  };
+  WindowCoords to_window(const LidarPoint& q) const {
+    const auto px = static_cast<double>(q.x_m);
+    const auto py = static_cast<double>(q.y_m);
+    const auto pz = static_cast<double>(q.z_m);
+    return {a00_ * px + a01_ * py + a02_ * pz + b0_, a10_ * px + a11_ * py + a12_ * pz + b1_,
+            a20_ * px + a21_ * py + a22_ * pz + b2_};
+  }
+
+  double mu_;
+  double a00_, a01_, a02_, a10_, a11_, a12_, a20_, a21_, a22_, b0_, b1_, b2_;
+  std::int64_t nx_, ny_, nz_;  // 2w, 2d, 2h
+  // Toroidal origin: window-local index i maps to (i + origin) mod n, with both terms in [0, n).
+  std::int64_t ox_, oy_, oz_;
+  VoxelKey k0_;         // the key of window-local index 0…
+  Eigen::Vector3d L0_;  // …and its world position
+};
+
 }  // namespace
 
 void FlagMapConfig::validate() const {
@@ -168,38 +250,7 @@ bool FlagMap::test_and_set(const VoxelKey& k) {
 
 void FlagMap::insert(std::span<const LidarPoint> points, const Eigen::Isometry3d& T_world_lidar,
                      std::int64_t stamp_ns, std::vector<NewVoxel>& out, std::uint32_t first_point_index) {
-  // Eq. 1 relative to L_0 and already in voxel units: u = (R·p + L − L_0)/μ + (w, d, h), so
-  // that Eq. 2's floor(x'/μ + w) is a truncation of u.x and the window test is 0 ≤ u < 2w.
-  const double mu = config_.voxel_size_m;
-  const double inv_mu = 1.0 / mu;
-  const Eigen::Matrix3d A = T_world_lidar.linear() * inv_mu;
-  const Eigen::Vector3d half(config_.half_extent_x, config_.half_extent_y, config_.half_extent_z);
-  const Eigen::Vector3d b = (T_world_lidar.translation() - center_m()) * inv_mu + half;
-  const double a00 = A(0, 0), a01 = A(0, 1), a02 = A(0, 2), a10 = A(1, 0), a11 = A(1, 1), a12 = A(1, 2);
-  const double a20 = A(2, 0), a21 = A(2, 1), a22 = A(2, 2), b0 = b.x(), b1 = b.y(), b2 = b.z();
-  const auto nx = static_cast<double>(nx_);
-  const auto ny = static_cast<double>(ny_);
-  const auto nz = static_cast<double>(nz_);
-  // Toroidal origin: window-local index i maps to (i + origin) mod n, with both terms in [0, n).
-  const std::int64_t ox = floor_mod(center_.x - config_.half_extent_x, nx_);
-  const std::int64_t oy = floor_mod(center_.y - config_.half_extent_y, ny_);
-  const std::int64_t oz = floor_mod(center_.z - config_.half_extent_z, nz_);
-  const Eigen::Vector3d L0 = center_m() - half * mu;  // world position of local index 0
-  const VoxelKey k0{static_cast<std::int32_t>(center_.x - config_.half_extent_x),
-                    static_cast<std::int32_t>(center_.y - config_.half_extent_y),
-                    static_cast<std::int32_t>(center_.z - config_.half_extent_z)};
-
-  struct WindowCoords {
-    double x, y, z;
-  };
-  auto to_window = [&](const LidarPoint& q) {
-    const auto px = static_cast<double>(q.x_m);
-    const auto py = static_cast<double>(q.y_m);
-    const auto pz = static_cast<double>(q.z_m);
-    return WindowCoords{a00 * px + a01 * py + a02 * pz + b0, a10 * px + a11 * py + a12 * pz + b1,
-                        a20 * px + a21 * py + a22 * pz + b2};
-  };
-
+  const WindowFrame f(config_, center_, T_world_lidar);
   // Two passes over blocks of points: the first computes every bit index branch-free and
   // prefetches its word, so that the cache misses of the second (test-and-set) overlap.
   constexpr std::size_t kBlock = 128;
@@ -212,16 +263,7 @@ void FlagMap::insert(std::span<const LidarPoint> points, const Eigen::Isometry3d
     const std::size_t n = std::min(kBlock, points.size() - first);
     const LidarPoint* p = points.data() + first;
     for (std::size_t j = 0; j < n; ++j) {
-      const auto [ux, uy, uz] = to_window(p[j]);
-      // Written so that NaN fails the test too; outside points index voxel 0 and are flagged.
-      const bool inside = ux >= 0.0 && ux < nx && uy >= 0.0 && uy < ny && uz >= 0.0 && uz < nz;
-      std::int64_t tx = static_cast<std::int64_t>(inside ? ux : 0.0) + ox;
-      std::int64_t ty = static_cast<std::int64_t>(inside ? uy : 0.0) + oy;
-      std::int64_t tz = static_cast<std::int64_t>(inside ? uz : 0.0) + oz;
-      tx -= (tx >= nx_) ? nx_ : 0;
-      ty -= (ty >= ny_) ? ny_ : 0;
-      tz -= (tz >= nz_) ? nz_ : 0;
-      const auto v = static_cast<std::uint64_t>((ty * nx_ + tx) * nz_ + tz);
+      const auto [v, inside] = f.toroidal_index(p[j]);
       __builtin_prefetch(words_ + (v >> 6), 1);
       index[j] = inside ? v : kOutside;
     }
@@ -240,14 +282,7 @@ void FlagMap::insert(std::span<const LidarPoint> points, const Eigen::Isometry3d
       word |= bit;
       ++fresh;
       // A new voxel (a minority of points): redo its transform for the key and position.
-      const auto [ux, uy, uz] = to_window(p[j]);
-      NewVoxel& nv = out.emplace_back();
-      nv.key = {k0.x + static_cast<std::int32_t>(ux), k0.y + static_cast<std::int32_t>(uy),
-                k0.z + static_cast<std::int32_t>(uz)};
-      nv.x_m = static_cast<float>(L0.x() + ux * mu);
-      nv.y_m = static_cast<float>(L0.y() + uy * mu);
-      nv.z_m = static_cast<float>(L0.z() + uz * mu);
-      nv.intensity = p[j].intensity;
+      NewVoxel& nv = f.append(out, p[j]);
       nv.point_index = first_point_index + static_cast<std::uint32_t>(first + j);
       nv.stamp_ns = stamp_ns;
     }
