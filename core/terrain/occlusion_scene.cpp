@@ -135,6 +135,29 @@ RTCScene new_scene(RTCDevice device) {
   return scene;
 }
 
+// The node's and its neighbours' shapes (its mesh's strips and gap filling reach into them).
+std::uint64_t shape_signature(const GroundMesh& mdb, NodeKey key) {
+  std::uint64_t signature = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (const GroundNode* n = mdb.find({key.x + dx, key.y + dy})) signature += n->shape_revision;
+    }
+  }
+  return signature;
+}
+
+// The committed scene of a node's occlusion mesh, block by block; `triangles` its size.
+RTCScene build_mesh(RTCDevice device, const GroundMesh& mdb, NodeKey key, std::size_t& triangles) {
+  std::vector<float> heights(static_cast<std::size_t>(kGridSide * kGridSide));
+  mdb.height_grid(key, kGridBorder, heights, std::numeric_limits<float>::quiet_NaN());
+  RTCScene scene = new_scene(device);
+  for (int by = 0; by < kBlocksPerSide; ++by) {
+    for (int bx = 0; bx < kBlocksPerSide; ++bx) triangles += add_mesh_block(device, scene, mdb, key, heights, bx, by);
+  }
+  rtcCommitScene(scene);
+  return scene;
+}
+
 }  // namespace
 
 struct OcclusionScene::Impl {
@@ -176,6 +199,14 @@ struct OcclusionScene::Impl {
     drop(part.tail, voxels_top);
     drop(part.mesh, mesh_top);
   }
+
+  // The steps of update() for one node.
+  Part take(NodeKey key);  // the node's part from the last update, or a new one
+  // Seals the voxels' full blocks and rebuilds the tail when it grew; returns whether it built.
+  bool update_voxels(Part& part, std::span<const ColoredVoxel> voxels, float radius, OcclusionStats& stats);
+  // Rebuilds the node's mesh when it is stale after `updates` updates; returns whether it did.
+  bool update_mesh(Part& part, NodeKey key, const GroundMesh& mdb, std::uint64_t updates, OcclusionStats& stats);
+
   ~Impl() {
     for (auto& [key, part] : parts) drop(part);
     drop(extra, voxels_top);
@@ -184,6 +215,60 @@ struct OcclusionScene::Impl {
     if (device != nullptr) rtcReleaseDevice(device);
   }
 };
+
+Part OcclusionScene::Impl::take(NodeKey key) {
+  Part part;
+  if (auto it = parts.find(key); it != parts.end()) {
+    part = std::move(it->second);
+    parts.erase(it);
+  }
+  return part;
+}
+
+bool OcclusionScene::Impl::update_voxels(Part& part, std::span<const ColoredVoxel> voxels, float radius,
+                                         OcclusionStats& stats) {
+  bool rebuilt = false;
+  while ((part.sealed.size() + 1) * kVoxelBlock <= voxels.size()) {
+    RTCScene scene = new_scene(device);
+    add_spheres(device, scene, voxels.subspan(part.sealed.size() * kVoxelBlock, kVoxelBlock), radius);
+    rtcCommitScene(scene);
+    set(part.sealed.emplace_back(), voxels_top, scene, kVoxelBlock, 0);
+    rebuilt = true;
+  }
+  const std::size_t tail_begin = part.sealed.size() * kVoxelBlock;
+  if (part.tail.revision != voxels.size()) {
+    RTCScene scene = nullptr;
+    if (voxels.size() > tail_begin) {
+      scene = new_scene(device);
+      add_spheres(device, scene, voxels.subspan(tail_begin), radius);
+      rtcCommitScene(scene);
+    }
+    set(part.tail, voxels_top, scene, voxels.size() - tail_begin, voxels.size());
+    rebuilt = true;
+  }
+  stats.spheres += voxels.size();
+  return rebuilt;
+}
+
+bool OcclusionScene::Impl::update_mesh(Part& part, NodeKey key, const GroundMesh& mdb, std::uint64_t updates,
+                                       OcclusionStats& stats) {
+  // Rebuilt once a good part of it changed, or its changes are a few updates old: a mesh
+  // missing the last sweeps' vertex updates hides almost exactly what the current one would,
+  // and rebuilding every node in view every sweep was most of the stage's time on KITTI.
+  const std::uint64_t signature = shape_signature(mdb, key);
+  const std::uint64_t own = mdb.find(key)->shape_revision;
+  const bool stale = part.mesh.revision == kAbsent || own - part.mesh_own_revision > kMeshStaleChanges ||
+                     (signature != part.mesh.revision && updates - part.mesh_built_at >= kMeshStaleUpdates);
+  if (stale) {
+    part.mesh_own_revision = own;
+    part.mesh_built_at = updates;
+    std::size_t triangles = 0;
+    RTCScene scene = build_mesh(device, mdb, key, triangles);
+    set(part.mesh, mesh_top, scene, triangles, signature);
+  }
+  stats.triangles += part.mesh.primitives;
+  return stale;
+}
 
 OcclusionScene::OcclusionScene(OcclusionConfig config) : impl_(std::make_unique<Impl>()) {
   impl_->device = rtcNewDevice(nullptr);
@@ -205,73 +290,23 @@ void OcclusionScene::update(std::span<const NodeKey> keys, const VoxelMap& pdb, 
   Impl& s = *impl_;
   stats_ = {};
   ++updates_;
+  // 1. The parts of the nodes `keys`, kept from the last update (or new) and brought up to
+  //    date: voxels first, then the mesh. Parts of other nodes are dropped.
   std::unordered_map<NodeKey, Part, NodeKeyHash> kept;
   for (const NodeKey& key : keys) {
     if (kept.contains(key)) continue;
-    Part part;
-    if (auto it = s.parts.find(key); it != s.parts.end()) {
-      part = std::move(it->second);
-      s.parts.erase(it);
-    }
-    bool rebuilt = false;
-    if (const VoxelChunk* chunk = pdb.find(key)) {
-      const std::span<const ColoredVoxel> voxels(chunk->voxels);
-      while ((part.sealed.size() + 1) * kVoxelBlock <= voxels.size()) {
-        RTCScene scene = new_scene(s.device);
-        add_spheres(s.device, scene, voxels.subspan(part.sealed.size() * kVoxelBlock, kVoxelBlock), radius_);
-        rtcCommitScene(scene);
-        s.set(part.sealed.emplace_back(), s.voxels_top, scene, kVoxelBlock, 0);
-        rebuilt = true;
-      }
-      const std::size_t tail_begin = part.sealed.size() * kVoxelBlock;
-      if (part.tail.revision != voxels.size()) {
-        RTCScene scene = nullptr;
-        if (voxels.size() > tail_begin) {
-          scene = new_scene(s.device);
-          add_spheres(s.device, scene, voxels.subspan(tail_begin), radius_);
-          rtcCommitScene(scene);
-        }
-        s.set(part.tail, s.voxels_top, scene, voxels.size() - tail_begin, voxels.size());
-        rebuilt = true;
-      }
-      stats_.spheres += voxels.size();
-    }
-    if (mdb.find(key) != nullptr) {
-      std::uint64_t signature = 0;  // the node's and its neighbours' shapes (the strips, gap filling)
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (const GroundNode* n = mdb.find({key.x + dx, key.y + dy})) signature += n->shape_revision;
-        }
-      }
-      // Rebuilt once a good part of it changed, or its changes are a few updates old: a mesh
-      // missing the last sweeps' vertex updates hides almost exactly what the current one would,
-      // and rebuilding every node in view every sweep was most of the stage's time on KITTI.
-      const std::uint64_t own = mdb.find(key)->shape_revision;
-      const bool stale = part.mesh.revision == kAbsent || own - part.mesh_own_revision > kMeshStaleChanges ||
-                         (signature != part.mesh.revision && updates_ - part.mesh_built_at >= kMeshStaleUpdates);
-      if (stale) {
-        part.mesh_own_revision = own;
-        part.mesh_built_at = updates_;
-        std::vector<float> heights(static_cast<std::size_t>(kGridSide * kGridSide));
-        mdb.height_grid(key, kGridBorder, heights, std::numeric_limits<float>::quiet_NaN());
-        RTCScene scene = new_scene(s.device);
-        std::size_t triangles = 0;
-        for (int by = 0; by < kBlocksPerSide; ++by) {
-          for (int bx = 0; bx < kBlocksPerSide; ++bx) triangles += add_mesh_block(s.device, scene, mdb, key, heights, bx, by);
-        }
-        rtcCommitScene(scene);
-        s.set(part.mesh, s.mesh_top, scene, triangles, signature);
-        rebuilt = true;
-      }
-      stats_.triangles += part.mesh.primitives;
-    }
-    stats_.parts_rebuilt += rebuilt ? 1U : 0U;
+    Part part = s.take(key);
+    const VoxelChunk* chunk = pdb.find(key);
+    const bool voxels_rebuilt = chunk != nullptr && s.update_voxels(part, chunk->voxels, radius_, stats_);
+    const bool mesh_rebuilt = mdb.find(key) != nullptr && s.update_mesh(part, key, mdb, updates_, stats_);
+    stats_.parts_rebuilt += (voxels_rebuilt || mesh_rebuilt) ? 1U : 0U;
     kept.emplace(key, std::move(part));
   }
   for (auto& [key, part] : s.parts) s.drop(part);
   s.parts = std::move(kept);
   stats_.parts = s.parts.size();
 
+  // 2. The batch's voxels, then both top scenes.
   RTCScene batch = nullptr;
   if (!extra.empty()) {
     batch = new_scene(s.device);
