@@ -124,7 +124,6 @@ class TerrainBuilder {
  private:
   // The nodes within range and (in plan) in front of a camera.
   std::vector<NodeKey> nodes_in_view(const BatchViews& views) const;
-  std::uint32_t voxel_view_mask(const Eigen::Vector3f& p, const BatchViews& views) const;
   void color_voxels(std::vector<ColoredVoxel>& voxels, const BatchViews& views, TerrainBatchStats& stats);
   // Vertex visibility of the nodes in view → the color mesh and texture jobs (new images).
   void paint_views(const BatchViews& views, std::span<const NodeKey> in_view, TerrainBatchStats& stats);
