@@ -4,6 +4,7 @@ terrascope_add_part(terrain
     flag_map.cpp
     ground_mesh.cpp
     ground_segmentation.cpp
+    ground_segmentation_local.cpp
     image_colorizer.cpp
     node_texture.cpp
     occlusion_scene.cpp
