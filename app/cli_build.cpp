@@ -76,8 +76,9 @@ void add_build_command(CLI::App& app, BuildArgs& args) {
 
 namespace {
 
-std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
-  if (args.sim_seconds > 0.0) {
+// The simulator in-process, or the log at args.input, of the kind the registry said it is.
+std::unique_ptr<BatchSource> open_source(const BuildArgs& args, std::optional<InputKind> kind) {
+  if (!kind) {
     sim::SimConfig config = *sim::standard_drive("default", args.seed, args.sim_seconds);
     config.render_cameras = !args.no_color;
     config.camera_rate_hz = args.camera_rate_hz;
@@ -87,12 +88,10 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args) {
     config.nav.attitude_sigma_rad *= args.nav_noise;
     return std::make_unique<sim::SimSource>(config);
   }
-  // Which source reads the input, as the application decides (core/pipeline/source_registry.hpp).
-  const InputKind kind = identify_input(args.input);
   if (!args.quiet) {
-    std::printf("input: %s (%s)\n", args.input.c_str(), std::string(input_kind_info(kind).name).c_str());
+    std::printf("input: %s (%s)\n", args.input.c_str(), std::string(input_kind_info(*kind).name).c_str());
   }
-  return open_log(kind, args.input, SourceOptions{.load_images = !args.no_color});
+  return open_log(*kind, args.input, SourceOptions{.load_images = !args.no_color});
 }
 
 void sample_memory(BuildSummary& summary, const BatchReport* report) {
@@ -136,13 +135,15 @@ int run_build(const BuildArgs& args) {
     std::cerr << "build: give a log (" << accepted_logs() << ") or --sim SECONDS\n";
     return 2;
   }
-  // The input is one of the kinds, and every output can be written, before any work.
-  if (!args.input.empty()) (void)identify_input(args.input);
-  check_build_outputs(args, args.input.empty() ? std::vector<fs::path>{} : std::vector<fs::path>{args.input});
-  std::unique_ptr<BatchSource> source = open_source(args);
+  // Which source reads the input, as the application decides (core/pipeline/source_registry.hpp),
+  // and every output can be written: both before any work.
+  std::optional<InputKind> kind;
+  if (!args.input.empty()) kind = identify_input(args.input);
+  check_build_outputs(args, kind ? std::vector<fs::path>{args.input} : std::vector<fs::path>{});
+  std::unique_ptr<BatchSource> source = open_source(args, kind);
   // A log of a kind that holds no camera images maps without a texture stage, as the application
   // plays it.
-  if (!args.input.empty() && !input_kind_info(identify_input(args.input)).cameras) {
+  if (kind && !input_kind_info(*kind).cameras) {
     BuildArgs lidar_only = args;
     lidar_only.texture = gpu::TextureBackend::kOff;
     return build_from_source(*source, lidar_only, SourceMode::kLog);

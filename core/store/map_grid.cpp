@@ -18,11 +18,14 @@ std::string text(double v) {
 std::optional<double> size_m(const MapStore& store, const char* key) {
   const std::optional<std::string> value = store.meta(key);
   if (!value) return std::nullopt;
-  const std::optional<std::vector<double>> numbers = parse_doubles(*value);
+  // A size is a short number: a long value is no size, and is not parsed at any length.
+  const std::optional<std::vector<double>> numbers =
+      value->size() <= 32 ? parse_doubles(*value) : std::optional<std::vector<double>>{};
   // A voxel from a millimetre to ten metres: anything else is no map of ours.
   if (!numbers || numbers->size() != 1 || !std::isfinite(numbers->front()) || numbers->front() < 1e-3 ||
       numbers->front() > 10.0) {
-    throw StoreError(store.path().string() + ": its " + key + " '" + *value + "' is not a size in metres");
+    const std::string shown = value->size() <= 32 ? *value : value->substr(0, 32) + "…";
+    throw StoreError(store.path().string() + ": its " + key + " '" + shown + "' is not a size in metres");
   }
   return numbers->front();
 }

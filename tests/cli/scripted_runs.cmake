@@ -25,9 +25,15 @@ function(scripted name input)
   set(said "${out}${err}" PARENT_SCOPE)
 endfunction()
 
+# The last "shown: batch N" line of `said`, into `last` in the caller.
+function(last_shown said)
+  string(REGEX MATCHALL "shown: batch [0-9]+" shown "${said}")
+  list(GET shown -1 line)
+  set(last "${line}" PARENT_SCOPE)
+endfunction()
+
 scripted(map ${OUT}/rec.terrain --speed 8)
-string(REGEX MATCHALL "shown: batch [0-9]+" shown "${said}")
-list(GET shown -1 last)
+last_shown("${said}")
 if(NOT last STREQUAL "shown: batch 19")
   message(FATAL_ERROR "map: the screenshot shows '${last}', not the map's last batch (19)\n${said}")
 endif()
@@ -38,8 +44,7 @@ if(NOT said MATCHES "--seek 9.00 s is past the end of the log \\(2.00 s\\): show
 endif()
 
 scripted(map_seek ${OUT}/rec.terrain --seek 1)
-string(REGEX MATCHALL "shown: batch [0-9]+" shown "${said}")
-list(GET shown -1 last)
+last_shown("${said}")
 # 1 s into a map of batches 0.1 s apart: batch 9 or 10 (the newest stamped by then), not the end.
 if(NOT last MATCHES "shown: batch (9|10)$")
   message(FATAL_ERROR "map --seek 1: the screenshot shows '${last}'\n${said}")

@@ -512,6 +512,8 @@ TEST(MapStore, TheGridIsStoredAndWhatIsNoGridIsRefused) {
         {"0.1", "-1", "its cell_size_m '-1' is not a size in metres"},
         {"1e300", "1e300", "is not a size in metres"},
         {"0.1 0.2", "0.1", "is not a size in metres"},
+        {"0.100000000000000000000000000000000000000000000001", "0.1",
+         "its voxel_size_m '0.100000000000000000000000000000…' is not"},
         {"0.1", "0.2", "its voxel and cell sizes disagree (0.1 m, 0.2 m)"}}) {
     {
       MapStore store(path, MapOpen::kWrite);
