@@ -15,7 +15,7 @@ namespace terrascope::cli {
 
 void add_eval_ground_command(CLI::App& app, EvalGroundArgs& args) {
   CLI::App* cmd = app.add_subcommand("eval-ground", "Score ground segmentation against the simulator's labels");
-  cmd->add_option("--seconds", args.seconds, "Length of each drive")->check(CLI::PositiveNumber);
+  cmd->add_option("--seconds", args.seconds, "Length of each drive in seconds")->check(CLI::PositiveNumber);
   cmd->add_option("--drive", args.drive, "default, hilly or all")->check(CLI::IsMember({"default", "hilly", "all"}));
   cmd->add_option("--seed", args.seed, "World and navigation seed (1: the tuning seed)");
   add_attitude_smoothing_option(*cmd, args.attitude_smoothing);

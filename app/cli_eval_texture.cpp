@@ -27,7 +27,7 @@ namespace terrascope::cli {
 void add_eval_texture_command(CLI::App& app, EvalTextureArgs& args) {
   CLI::App* cmd = app.add_subcommand(
       "eval-texture", "Score the texture mesh and the color mesh against the simulator's true ground color");
-  cmd->add_option("--seconds", args.seconds, "Length of the drive")->check(CLI::PositiveNumber);
+  cmd->add_option("--seconds", args.seconds, "Length of the drive in seconds")->check(CLI::PositiveNumber);
   cmd->add_option("--drive", args.drive, "default or hilly")->check(CLI::IsMember({"default", "hilly"}));
   cmd->add_option("--seed", args.seed, "World and navigation seed");
   add_texture_option(*cmd, args.texture, "Painter: gl, cpu or auto", false);

@@ -37,10 +37,10 @@ int main(int argc, char** argv) {
   auto* connect_option = app.add_option("--connect", connect_host, "Connect to the robot at this address (live)");
   app.add_option("--profile", profile, "With --connect: the robot profile (otherwise the robot's own)");
   app.add_option("--key", key, "With --connect: the command key file (otherwise the profile's)");
-  app.add_option("--live-seconds", live_seconds, "Live, with --screenshot: run this long, then save")
+  app.add_option("--live-seconds", live_seconds, "Live, with --screenshot: run this many seconds, then save")
       ->check(CLI::PositiveNumber);
   terrascope::cli::add_texture_option(app, texture, "Texture painter: auto, gl, cpu or off");
-  app.add_option("--speed", speed, "Playback speed, 0.25 to 8")->check(CLI::Range(0.25, 8.0));
+  app.add_option("--speed", speed, "Playback speed, times real time (0.25 to 8)")->check(CLI::Range(0.25, 8.0));
   app.add_option("--screenshot", screenshot, "Play to the end, save the window to this PNG and quit");
   app.add_option("--seek", seek_s,
                  "With --screenshot: scrub back to this many seconds into the log first (past the end: the end)")

@@ -329,10 +329,10 @@ int main(int argc, char** argv) {
   snapshot->add_option("--seed", seed, "World seed");
   RecordArgs rec;
   CLI::App* record = app.add_subcommand("record", "Drive the default route and write it as a KITTI-raw-like log");
-  record->add_option("--seconds", rec.seconds, "Length of the drive")->check(CLI::PositiveNumber);
+  record->add_option("--seconds", rec.seconds, "Length of the drive in seconds")->check(CLI::PositiveNumber);
   record->add_option("--out", rec.out_dir, "Output folder (the log)")->required();
   record->add_option("--pcap", rec.pcap_path, "Also write the LiDAR's UDP packets as a pcap file");
-  record->add_option("--camera-rate", rec.camera_rate_hz, "Frames per second of each camera (0: no images)")
+  record->add_option("--camera-rate", rec.camera_rate_hz, "Frames per second (Hz) of each camera (0: no images)")
       ->check(CLI::NonNegativeNumber);
   record->add_option("--seed", rec.seed, "World and noise seed");
   record
@@ -341,14 +341,14 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   ServeArgs serve_args;
   CLI::App* serve = app.add_subcommand("serve", "Be a robot on the network: stream the sensors, drive by commands");
-  serve->add_option("--seconds", serve_args.seconds, "Length of the drive")->check(CLI::PositiveNumber);
+  serve->add_option("--seconds", serve_args.seconds, "Length of the drive in seconds")->check(CLI::PositiveNumber);
   serve->add_option("--to", serve_args.operator_host, "Where the UDP streams go (the operator station)");
   serve->add_option("--listen", serve_args.listen_host, "Address the stream and the command port listen on");
   serve->add_option("--key", serve_args.key_path, "Command key file (made with a new key when absent)");
   serve->add_option("--profile-out", serve_args.profile_path, "Also write the robot profile (TOML) here");
   serve->add_option("--drive", serve_args.drive, "route: follow the route; commands: drive by the operator (default)")
       ->check(CLI::IsMember({"route", "commands"}));
-  serve->add_option("--camera-rate", serve_args.camera_rate_hz, "Frames per second of each camera (0: none)")
+  serve->add_option("--camera-rate", serve_args.camera_rate_hz, "Frames per second (Hz) of each camera (0: none)")
       ->check(CLI::NonNegativeNumber);
   serve->add_option("--seed", serve_args.seed, "World, noise and fault seed");
   serve->add_option("--lidar-port", serve_args.ports.lidar, "Velodyne data packets (UDP)");
@@ -362,14 +362,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   serve->add_option("--duplicate", serve_args.duplicate, "Fault: fraction of datagrams sent twice")
       ->check(CLI::Range(0.0, 1.0));
-  serve->add_option("--delay-ms", serve_args.delay_ms, "Fault: everything leaves this much later")
+  serve->add_option("--delay-ms", serve_args.delay_ms, "Fault: everything leaves this many milliseconds later")
       ->check(CLI::NonNegativeNumber);
-  serve->add_option("--outage-at", serve_args.outage_at_s, "Fault: the link goes down at this drive time (s)")
+  serve->add_option("--outage-at", serve_args.outage_at_s, "Fault: the link goes down at this drive time (s; -1: never)")
       ->check(CLI::NonNegativeNumber);
-  serve->add_option("--outage", serve_args.outage_s, "Fault: for this many seconds")->check(CLI::NonNegativeNumber);
+  serve->add_option("--outage", serve_args.outage_s, "Fault: the outage lasts this many seconds")->check(CLI::NonNegativeNumber);
   serve
       ->add_option("--restart-at", serve_args.restart_at_s,
-                   "Fault: the robot restarts at this drive time (its software down 1.5 s, counters from 0)")
+                   "Fault: the robot restarts at this drive time (s; -1: never; its software down 1.5 s, counters from 0)")
       ->check(CLI::NonNegativeNumber);
   ReplayArgs replay_args;
   CLI::App* replay = app.add_subcommand("replay", "Send a Velodyne capture's packets at their recorded timing");
@@ -377,7 +377,7 @@ int main(int argc, char** argv) {
   replay->add_option("--to", replay_args.operator_host, "Where the packets go (the operator station)");
   replay->add_option("--lidar-port", replay_args.lidar_port, "Data packets (UDP)");
   replay->add_option("--position-port", replay_args.position_port, "Position packets (UDP)");
-  replay->add_option("--speed", replay_args.speed, "Faster or slower than recorded")->check(CLI::Range(0.1, 100.0));
+  replay->add_option("--speed", replay_args.speed, "Times the recorded timing: 2 sends twice as fast (0.1 to 100)")->check(CLI::Range(0.1, 100.0));
   replay->add_option("--loss", replay_args.loss, "Fault: fraction of datagrams lost (0–0.3)")
       ->check(CLI::Range(0.0, 0.3));
   replay->add_option("--reorder", replay_args.reorder, "Fault: fraction sent after the next")

@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package Terrascope needs to build, test and run.
 # Idempotent: when everything is already present it only runs dpkg-query and exits.
+#   packaging/install-deps.sh [--check]    (--check: list what is missing, exit 1 if anything is; install nothing)
 set -euo pipefail
+check_only=0
+case ${1:-} in
+  "") ;;
+  --check) check_only=1 ;;
+  *) echo "usage: $0 [--check]" >&2; exit 2 ;;
+esac
 
 packages=(
   # toolchain
@@ -17,6 +24,8 @@ packages=(
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libvtk9-dev
   # tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth xdotool x11-apps imagemagick
+  # scripts (scripts/soak.sh reads its JSON with Python)
+  python3
 )
 
 missing=()
@@ -26,7 +35,12 @@ for p in "${packages[@]}"; do
 done
 
 if ((${#missing[@]} == 0)); then
+  ((check_only)) && echo "install-deps: all ${#packages[@]} packages are installed"
   exit 0
+fi
+if ((check_only)); then
+  echo "install-deps: ${#missing[@]} package(s) missing: ${missing[*]}" >&2
+  exit 1
 fi
 
 echo "install-deps: installing ${#missing[@]} missing package(s): ${missing[*]}" >&2

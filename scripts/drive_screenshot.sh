@@ -3,6 +3,8 @@
 # presses (xdotool), then saves a screenshot: the by-eye check of live teleoperation.
 #   scripts/drive_screenshot.sh OUT.png [TERRASCOPE]
 # Without TERRASCOPE: the release build (the README's first command), else the dev build.
+# DRIVE_TIME_SCALE (default 1) scales every wait and key hold: 0.1 drives for six seconds (the
+# README smoke test).
 set -euo pipefail
 if (($# < 1)); then
   echo "usage: $0 OUT.png [TERRASCOPE]" >&2
@@ -25,8 +27,16 @@ if [[ -z $app || ! -x $app ]]; then
 fi
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/xdg-$UID}
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+scale=${DRIVE_TIME_SCALE:-1}
+if ! awk "BEGIN{exit !($scale > 0)}" 2>/dev/null; then
+  echo "$0: DRIVE_TIME_SCALE must be a positive number, not '$scale'" >&2
+  exit 2
+fi
 xvfb-run -a -s '-screen 0 1280x800x24' bash -c '
-  "$0" --screenshot "$1" --live-seconds 72 &
+  scale=$2
+  scaled() { awk "BEGIN{print $1 * $scale}"; }
+  sleep() { command sleep "$(scaled "$1")"; }
+  "$0" --screenshot "$1" --live-seconds "$(scaled 72)" &
   app=$!
   sleep 8                                        # the robot comes up, the link connects
   win=$(xdotool search --sync --onlyvisible --name "Terrascope" | head -1)
@@ -44,4 +54,4 @@ xvfb-run -a -s '-screen 0 1280x800x24' bash -c '
   hold s 1.5                                     # brake
   sleep 3                                        # released: standing, the link still streaming
   wait $app
-' "$app" "$out"
+' "$app" "$out" "$scale"

@@ -23,13 +23,17 @@ import json, os, sys
 work = sys.argv[1]
 summary = json.load(open(f"{work}/out/summary.json"))
 info = json.load(open(f"{work}/info.json"))
-for s in summary["rss_over_time"]:
+for s in summary.get("rss_over_time", []):
     print(f"t {s['t_s']:7.0f} s  RSS {s['rss_mb']:7.1f} MB")
 growth = summary.get("rss_growth_after_2_min_mb")
 km = info["path_length_m"] / 1000
-print(f"RSS growth after minute 2: {growth:.1f} MB (goal < 64 MB)")
-print(f"map file {info['bytes']['file'] / 1e6:.1f} MB for {km:.2f} km: {info['bytes']['file'] / 1e6 / km:.1f} MB/km")
+mb = info["bytes"]["file"] / 1e6
+if growth is None:
+    print("RSS growth after minute 2: none to measure (the drive is not longer than 2 minutes)")
+else:
+    print(f"RSS growth after minute 2: {growth:.1f} MB (goal < 64 MB)")
+print(f"map file {mb:.1f} MB for {km:.2f} km" + (f": {mb / km:.1f} MB/km" if km > 0 else ""))
 limit = os.environ.get("SOAK_MAX_GROWTH_MB")
-if limit and growth >= float(limit):
-    sys.exit(f"RSS growth {growth:.1f} MB is not below {limit} MB")
+if limit and (growth is None or growth >= float(limit)):
+    sys.exit(f"RSS growth {growth} MB is not below {limit} MB")
 PY

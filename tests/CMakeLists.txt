@@ -80,7 +80,8 @@ if(TERRASCOPE_BUILD_UI)
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
                TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop
                TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput
-               SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart TheSpeedBoxShowsTheSpeedAskedFor)
+               SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart TheSpeedBoxShowsTheSpeedAskedFor
+               TheStatusBarSaysWhenPlaybackCannotKeepTheSpeed)
     add_test(NAME gui.${test}
       COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:terrascope_gui_tests> --gtest_filter=GuiPlayback.${test})
     set_tests_properties(gui.${test} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${gui_out}/xdg;QT_QPA_PLATFORM=xcb"
@@ -108,6 +109,17 @@ foreach(scenario loopback loss reorder outage restart replay)
   set_tests_properties(cli.live.${scenario} PROPERTIES TIMEOUT 300)
   math(EXPR live_port "${live_port} + 10")
 endforeach()
+
+# The README's commands, every one of its sh blocks, run as written in a smoke mode (short
+# drives, the application scripted under Xvfb; tests/readme/readme_smoke.sh says what changes).
+if(TERRASCOPE_BUILD_UI)
+  find_program(BASH bash REQUIRED)
+  cmake_path(GET TERRASCOPE_DATA_DIR PARENT_PATH shared_root)  # the README's ../shared
+  add_test(NAME readme.smoke
+    COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/readme/readme_smoke.sh ${PROJECT_SOURCE_DIR}/README.md
+            ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:terrascope> ${shared_root} ${CMAKE_CURRENT_BINARY_DIR}/readme_smoke)
+  set_tests_properties(readme.smoke PROPERTIES TIMEOUT 1200)
+endif()
 
 # Exit codes, usage errors with suggestions, and errors reported instead of aborts.
 set(gui_program "")

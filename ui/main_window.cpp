@@ -91,12 +91,15 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   mode_label_ = new QLabel(tr("No log open"), this);
   fps_label_ = new QLabel(this);
   rtf_label_ = new QLabel(this);
+  pace_label_ = new QLabel(this);
+  pace_label_->setStyleSheet(QStringLiteral("QLabel { color: #b35900; font-weight: bold; }"));
+  pace_label_->hide();
   dropped_label_ = new QLabel(this);
   memory_label_ = new QLabel(this);
   measure_label_ = new QLabel(this);
   statusBar()->addWidget(mode_label_);
   statusBar()->addWidget(measure_label_);
-  for (QLabel* l : {fps_label_, rtf_label_, dropped_label_, memory_label_}) statusBar()->addPermanentWidget(l);
+  for (QLabel* l : {pace_label_, fps_label_, rtf_label_, dropped_label_, memory_label_}) statusBar()->addPermanentWidget(l);
 
   QSettings settings;
   restoreGeometry(settings.value(QStringLiteral("window/geometry")).toByteArray());
@@ -448,6 +451,7 @@ bool MainWindow::open_log(const QString& path, const OpenOptions& options) {
   };
   SessionOptions so{.texture = info.cameras ? options.texture : gpu::TextureBackend::kOff, .autoplay = options.autoplay,
                     .speed = options.speed};
+  if (session_clock_ns) so.clock = session_clock_ns;
   const QFileInfo fi(path);
   const QString title = kind == InputKind::kKittiRaw
                             ? tr("Playback: %1").arg(fi.fileName())
@@ -476,6 +480,7 @@ void MainWindow::open_simulator(double seconds, const OpenOptions& options) {
     return std::make_unique<sim::SimSource>(config);
   };
   SessionOptions so{.texture = options.texture, .autoplay = options.autoplay, .speed = options.speed};
+  if (session_clock_ns) so.clock = session_clock_ns;
   adopt(std::make_unique<PlaybackSession>(open, open, session_map_path(QStringLiteral("simulator")), so),
         tr("Simulated robot (playback)"), QString());
 }
@@ -538,6 +543,7 @@ void MainWindow::on_opened() {
   shown_voxels_ = 0;
   shown_batch_.reset();
   rejected_ = 0;
+  pace_reported_ = false;
   live_dropped_ = 0;
   measure_points_.clear();
   last_pose_.reset();
@@ -688,6 +694,8 @@ void MainWindow::set_speed(double speed) {
   speed_->setCurrentIndex(static_cast<int>(std::distance(kSpeeds.begin(), nearest)));
 }
 
+QString MainWindow::shown_pace_warning() const { return pace_label_->isVisible() ? pace_label_->text() : QString(); }
+
 double MainWindow::shown_speed() const { return kSpeeds[static_cast<std::size_t>(std::max(0, speed_->currentIndex()))]; }
 
 bool MainWindow::playing() const { return past_playing_ || (session_ && session_->playing()); }
@@ -790,6 +798,7 @@ void MainWindow::update_status() {
     const double wall_s = static_cast<double>(recent_batches_ms_.back() - recent_batches_ms_.front()) * 1e-3;
     if (wall_s > 0) rtf_label_->setText(tr("pipeline %1× real time").arg(0.1 * static_cast<double>(recent_batches_ms_.size() - 1) / wall_s, 0, 'f', 2));
   }
+  update_pace();
   if (session_) {
     // Live, the newest report's count; a log's comes with its totals.
     dropped_label_->setText(tr("dropped %1").arg(std::max(session_->totals().batches_dropped, live_dropped_)));
@@ -799,6 +808,25 @@ void MainWindow::update_status() {
     telemetry_->show_memory(static_cast<double>(*rss) / 1e6);
   }
   update_transport();
+}
+
+// Says when playback of a log cannot keep the speed asked for (processing is slower): in the
+// status bar while it lasts, and once per session on standard error.
+void MainWindow::update_pace() {
+  std::optional<PlaybackPace> pace;
+  if (session_ && !session_->info().live && !session_->info().view_only && !session_->finished() &&
+      !session_->viewing_past()) {
+    pace = session_->pace();
+  }
+  const bool behind = pace && pace->behind();
+  pace_label_->setVisible(behind);
+  if (!behind) return;
+  pace_label_->setText(tr("playing at %1× — cannot keep the %2× asked for").arg(pace->kept, 0, 'f', 2).arg(pace->asked));
+  if (!pace_reported_) {
+    std::fprintf(stderr, "terrascope: playback cannot keep the %g× asked for (it keeps %.2f×: processing is slower)\n",
+                 pace->asked, pace->kept);
+    pace_reported_ = true;
+  }
 }
 
 void MainWindow::report_error(const QString& title, const QString& message) {

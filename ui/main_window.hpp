@@ -76,6 +76,8 @@ class MainWindow : public QMainWindow {
   bool quiet_errors = false;  // tests and scripted runs: errors go to stderr, not message boxes
   QString last_error() const { return last_error_; }
   double shown_speed() const;  // the playback factor the speed box shows
+  // The status bar's word that playback cannot keep the speed asked for; empty while it can.
+  QString shown_pace_warning() const;
   // What the open session plays, as core/pipeline/source_registry.hpp named it (none: the
   // simulator or the robot link).
   std::optional<InputKind> input_kind() const { return input_kind_; }
@@ -90,6 +92,9 @@ class MainWindow : public QMainWindow {
   // Each step asks for the view at the time this clock says, so a test that steps it sees the
   // same views however long each query of the map takes.
   std::function<std::int64_t()> playback_clock_ms;
+  // The clock the sessions opened from now on pace a log by (monotonic ns): the steady clock
+  // unless set, so that a test can show what a machine too slow for the speed would show.
+  std::function<std::int64_t()> session_clock_ns;
   // The last measurement: second point − first (world ENU metres), once two points are picked.
   std::optional<Eigen::Vector3d> measured() const;
   // Writes the exports of what the view shows (voxels.ply, ground.glb, ground.obj, …) from the
@@ -123,6 +128,7 @@ class MainWindow : public QMainWindow {
   void apply_live(const LiveUpdate& u);
   void update_transport();
   void update_status();
+  void update_pace();
   void start_past_playback();
   void stop_past_playback();
   void past_tick();
@@ -165,6 +171,8 @@ class MainWindow : public QMainWindow {
   QLabel* mode_label_ = nullptr;
   QLabel* fps_label_ = nullptr;
   QLabel* rtf_label_ = nullptr;
+  QLabel* pace_label_ = nullptr;  // shown while playback cannot keep the speed asked for
+  bool pace_reported_ = false;    // this session's shortfall was said on standard error
   QLabel* dropped_label_ = nullptr;
   QLabel* memory_label_ = nullptr;
   QLabel* measure_label_ = nullptr;

@@ -37,7 +37,8 @@ PlaybackSession::PlaybackSession(SourceFactory open_source, SourceFactory open_s
       open_source_(std::move(open_source)),
       open_second_(std::move(open_second)),
       map_path_(std::move(map_path)),
-      options_(std::move(options)) {
+      options_(std::move(options)),
+      pacer_(options_.clock ? options_.clock : PlaybackPacer::Clock(&PlaybackPacer::steady_now_ns)) {
   // Set here, not on the pipeline thread: the window reads the speed as the session opens.
   pacer_.set_speed(options_.speed);
 }

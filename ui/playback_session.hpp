@@ -43,6 +43,8 @@ struct SessionOptions {
   // A live source (the robot link): no pacing (batches come as they are received), the pipeline
   // in live mode (drops the oldest batch when it lags), opened() once the first batch is in.
   bool live = false;
+  // The playback clock (monotonic nanoseconds); the steady clock unless a test sets one.
+  PlaybackPacer::Clock clock = &PlaybackPacer::steady_now_ns;
 };
 
 // A batch the pipeline finished, for the view, the docks and the plots.
@@ -100,6 +102,7 @@ class PlaybackSession : public QObject {
 
   bool playing() const { return pacer_.playing(); }
   double speed() const { return pacer_.speed(); }
+  std::optional<PlaybackPace> pace() const { return pacer_.pace(); }  // while playing a log
   const SessionInfo& info() const { return info_; }
   std::int64_t processed_ns() const { return processed_ns_.load(); }  // the newest batch shown live
   bool viewing_past() const { return viewing_past_; }

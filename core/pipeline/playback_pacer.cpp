@@ -17,6 +17,7 @@ void PlaybackPacer::play() {
   {
     const std::lock_guard lock(mutex_);
     playing_ = true;
+    shown_.clear();
     // Playback resumes from the last batch shown, not from where the clock would have been.
     anchor_clock_ns_ = last_shown_ns_ ? std::optional(clock_()) : std::nullopt;
     anchor_stamp_ns_ = last_shown_ns_;
@@ -28,6 +29,7 @@ void PlaybackPacer::pause() {
   {
     const std::lock_guard lock(mutex_);
     playing_ = false;
+    shown_.clear();
   }
   changed_.notify_all();
 }
@@ -44,6 +46,7 @@ void PlaybackPacer::set_speed(double speed) {
       anchor_clock_ns_ = now;
       anchor_stamp_ns_ = media;
     }
+    if (speed != speed_) shown_.clear();
     speed_ = speed;
   }
   changed_.notify_all();
@@ -61,6 +64,7 @@ void PlaybackPacer::run_until(std::int64_t stamp_ns) {
   {
     const std::lock_guard lock(mutex_);
     playing_ = false;
+    shown_.clear();
     run_until_ns_ = stamp_ns;
   }
   changed_.notify_all();
@@ -111,6 +115,10 @@ void PlaybackPacer::mark_shown(std::int64_t stamp_ns) {
 void PlaybackPacer::mark_shown_locked(std::int64_t stamp_ns) {
   const std::int64_t now = clock_();
   if (stamp_ns > run_until_ns_ && steps_ > 0 && !playing_) --steps_;
+  if (playing_ && stamp_ns > run_until_ns_) {
+    shown_.push_back({now, stamp_ns});
+    while (shown_.size() > 2 && shown_[1].clock_ns <= now - kPaceWindowNs) shown_.pop_front();
+  }
   if (playing_) {
     bool re_anchor = !anchor_clock_ns_;
     if (!re_anchor) {
@@ -124,6 +132,18 @@ void PlaybackPacer::mark_shown_locked(std::int64_t stamp_ns) {
     }
   }
   last_shown_ns_ = stamp_ns;
+}
+
+std::optional<PlaybackPace> PlaybackPacer::pace() const {
+  const std::lock_guard lock(mutex_);
+  if (!playing_ || shown_.empty()) return std::nullopt;
+  const std::int64_t now = clock_();
+  const Shown& first = shown_.front();
+  const Shown& last = shown_.back();
+  const std::int64_t end = now - last.clock_ns >= kPaceMinimumNs ? now : last.clock_ns;
+  if (end - first.clock_ns < kPaceMinimumNs) return std::nullopt;
+  return PlaybackPace{.asked = speed_,
+                      .kept = static_cast<double>(last.stamp_ns - first.stamp_ns) / static_cast<double>(end - first.clock_ns)};
 }
 
 bool PlaybackPacer::wait_until_due(std::int64_t stamp_ns) {

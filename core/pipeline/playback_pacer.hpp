@@ -8,9 +8,14 @@
 // starts, the speed changes or the first batch is shown. A batch that comes later than its
 // due time by more than `max_lag_ns` (processing slower than the chosen speed) re-anchors on
 // itself, so that a slow stretch is not followed by a burst.
+//
+// The pace playback keeps is measured from the batches shown while playing: log seconds per
+// clock second over the last few seconds, so that the window can say when processing cannot
+// keep the chosen speed.
 
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <mutex>
@@ -18,9 +23,19 @@
 
 namespace terrascope {
 
+// The speed asked for and the speed kept (log seconds per clock second).
+struct PlaybackPace {
+  static constexpr double kKeptFraction = 0.9;  // below 90 % of the asked speed: behind
+  double asked = 1.0;
+  double kept = 0.0;
+  bool behind() const { return kept < kKeptFraction * asked; }
+};
+
 class PlaybackPacer {
  public:
   using Clock = std::function<std::int64_t()>;  // monotonic nanoseconds
+  static constexpr std::int64_t kPaceWindowNs = 3'000'000'000;   // the pace is measured over this
+  static constexpr std::int64_t kPaceMinimumNs = 1'000'000'000;  // and not before this much playing
   static std::int64_t steady_now_ns();
 
   explicit PlaybackPacer(Clock clock = &PlaybackPacer::steady_now_ns, std::int64_t max_lag_ns = 250'000'000);
@@ -44,7 +59,16 @@ class PlaybackPacer {
   // Records a batch as shown without waiting (what wait_until_due does once it is due).
   void mark_shown(std::int64_t stamp_ns);
 
+  // The pace of the batches shown while playing at the current speed, over the last
+  // kPaceWindowNs of the clock: from the first batch shown in it to the last, or to now when
+  // nothing was shown for kPaceMinimumNs (a stall counts). None while paused, stepping or
+  // running ahead, and before kPaceMinimumNs of playing at this speed.
+  std::optional<PlaybackPace> pace() const;
+
  private:
+  struct Shown {
+    std::int64_t clock_ns, stamp_ns;
+  };
   std::optional<std::int64_t> delay_locked(std::int64_t stamp_ns) const;
   void mark_shown_locked(std::int64_t stamp_ns);
 
@@ -59,6 +83,7 @@ class PlaybackPacer {
   std::int64_t run_until_ns_ = std::numeric_limits<std::int64_t>::min();
   std::optional<std::int64_t> anchor_clock_ns_, anchor_stamp_ns_;
   std::optional<std::int64_t> last_shown_ns_;
+  std::deque<Shown> shown_;  // batches shown while playing at speed_, oldest first
 };
 
 }  // namespace terrascope

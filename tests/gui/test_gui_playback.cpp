@@ -550,6 +550,28 @@ TEST(GuiPlayback, TheSpeedBoxShowsTheSpeedAskedFor) {
   }
 }
 
+// Playback that cannot keep the speed asked for is said in the status bar. A machine too slow for
+// 8× is shown with a session clock that runs 20 times faster than the wall clock: keeping 8× of
+// it would mean mapping 160 s of drive a second, which no pipeline does. Pausing takes the word
+// away (a paused playback keeps no pace).
+TEST(GuiPlayback, TheStatusBarSaysWhenPlaybackCannotKeepTheSpeed) {
+  MainWindow w;
+  w.quiet_errors = true;
+  w.show();
+  w.session_clock_ns = [] { return PlaybackPacer::steady_now_ns() * 20; };
+  bool opened = false;
+  QObject::connect(&w, &MainWindow::session_opened, [&opened] { opened = true; });
+  w.open_simulator(20.0, {.texture = gpu::TextureBackend::kOff, .speed = 8.0});
+  ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000)) << "no session";
+  ASSERT_TRUE(opened) << w.last_error().toStdString();
+  EXPECT_TRUE(w.shown_pace_warning().isEmpty());  // not before a second of playing
+  ASSERT_TRUE(wait_for([&] { return !w.shown_pace_warning().isEmpty(); }, 60'000)) << "no word of the shortfall";
+  EXPECT_TRUE(w.shown_pace_warning().contains(QStringLiteral("cannot keep the 8× asked for")))
+      << w.shown_pace_warning().toStdString();
+  w.set_playing(false);
+  EXPECT_TRUE(wait_for([&] { return w.shown_pace_warning().isEmpty(); }, 5'000)) << w.shown_pace_warning().toStdString();
+}
+
 TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   MainWindow w;
   w.quiet_errors = true;

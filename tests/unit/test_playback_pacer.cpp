@@ -1,6 +1,6 @@
 // Playback transport with an injected clock: due times at each speed, pause and resume from the
 // last batch shown, steps, run-until, re-anchoring after a slow stretch, and waits woken by
-// the controls.
+// the controls; the pace kept, worked out by hand from the batches shown and the clock.
 
 #include <atomic>
 #include <thread>
@@ -92,6 +92,72 @@ TEST(PlaybackPacer, ABatchLateByMoreThanTheLagReanchorsInsteadOfBursting) {
   c.now += 200 * kMs;  // 100 ms late
   pacer.mark_shown(200 * kMs);
   EXPECT_EQ(pacer.delay_ns(300 * kMs), 0);
+}
+
+// Shows a batch every `every_ms` of clock, each 100 ms of log after the last, `count` times.
+void show_batches(FakeClock& c, PlaybackPacer& pacer, std::int64_t& stamp, std::int64_t every_ms, int count) {
+  for (int i = 0; i < count; ++i) {
+    c.now += every_ms * kMs;
+    stamp += 100 * kMs;
+    pacer.mark_shown(stamp);
+  }
+}
+
+TEST(PlaybackPacer, ThePaceKeptIsLogTimeShownPerClockTime) {
+  FakeClock c;
+  PlaybackPacer pacer(c.clock());
+  pacer.set_speed(8.0);
+  pacer.play();
+  std::int64_t stamp = 0;
+  pacer.mark_shown(stamp);
+  show_batches(c, pacer, stamp, 12, 40);  // 0.1 s of log every 12 ms: 8.33×, 0.48 s of clock
+  EXPECT_FALSE(pacer.pace().has_value());  // not a second of playing yet
+  show_batches(c, pacer, stamp, 25, 60);  // then every 25 ms: 4×
+  // The window is 3 s, so it holds everything: 10 s of log over 0.48 + 1.5 s of clock.
+  ASSERT_TRUE(pacer.pace().has_value());
+  EXPECT_DOUBLE_EQ(pacer.pace()->asked, 8.0);
+  EXPECT_NEAR(pacer.pace()->kept, 10.0 / 1.98, 1e-9);
+  EXPECT_TRUE(pacer.pace()->behind());
+  show_batches(c, pacer, stamp, 25, 120);  // 3 more seconds at 4×: the window sees only those
+  EXPECT_NEAR(pacer.pace()->kept, 4.0, 1e-9);
+  EXPECT_TRUE(pacer.pace()->behind());
+}
+
+TEST(PlaybackPacer, PlayingOnTimeKeepsThePaceAndAStallDoesNot) {
+  FakeClock c;
+  PlaybackPacer pacer(c.clock());
+  pacer.play();
+  std::int64_t stamp = 0;
+  pacer.mark_shown(stamp);
+  show_batches(c, pacer, stamp, 100, 20);  // on time at 1× for 2 s
+  EXPECT_NEAR(pacer.pace()->kept, 1.0, 1e-9);
+  EXPECT_FALSE(pacer.pace()->behind());
+  c.now += 900 * kMs;  // waiting for the next batch, less than a second: still the batches' pace
+  EXPECT_NEAR(pacer.pace()->kept, 1.0, 1e-9);
+  c.now += 2'100 * kMs;  // nothing for 3 s: 2 s of log over 5 s of clock
+  EXPECT_NEAR(pacer.pace()->kept, 0.4, 1e-9);
+  EXPECT_TRUE(pacer.pace()->behind());
+}
+
+TEST(PlaybackPacer, ThePaceStartsOverOnPauseSpeedChangeAndRunAhead) {
+  FakeClock c;
+  PlaybackPacer pacer(c.clock());
+  pacer.play();
+  std::int64_t stamp = 0;
+  pacer.mark_shown(stamp);
+  show_batches(c, pacer, stamp, 200, 10);  // 0.5× for 2 s
+  ASSERT_TRUE(pacer.pace().has_value());
+  EXPECT_NEAR(pacer.pace()->kept, 0.5, 1e-9);
+  pacer.set_speed(2.0);
+  EXPECT_FALSE(pacer.pace().has_value());  // a new speed: measured afresh
+  show_batches(c, pacer, stamp, 50, 21);  // on time at 2× for 1.05 s
+  EXPECT_NEAR(pacer.pace()->kept, 2.0, 1e-9);
+  pacer.pause();
+  EXPECT_FALSE(pacer.pace().has_value());
+  pacer.play();
+  pacer.run_until(stamp + 10 * 100 * kMs);
+  show_batches(c, pacer, stamp, 1, 10);  // run ahead: not playback
+  EXPECT_FALSE(pacer.pace().has_value());
 }
 
 TEST(PlaybackPacer, AWaitIsWokenByStepAndEndedByStop) {
