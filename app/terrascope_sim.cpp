@@ -27,6 +27,7 @@
 #include "app/program_main.hpp"
 #include "core/base/allocator_tuning.hpp"
 #include "core/base/error.hpp"
+#include "core/base/output_paths.hpp"
 #include "core/link/drive_command.hpp"
 #include "core/link/link_faults.hpp"
 #include "core/link/robot_profile.hpp"
@@ -45,15 +46,14 @@
 
 namespace {
 
-int run_snapshot(double t_s, const std::string& out_dir, std::uint64_t seed) {
+int run_snapshot(double t_s, const std::string& out_dir, std::uint64_t seed, bool force) {
   using Clock = std::chrono::steady_clock;
-  // The folder first: a file in its place or a folder one may not write ends the run before the
-  // world is built, with the reason.
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw terrascope::IoError(out_dir + ": cannot create the output folder: " + ec.message());
-  if (!std::filesystem::is_directory(out_dir)) throw terrascope::IoError(out_dir + ": not a folder");
-  if (::access(out_dir.c_str(), W_OK) != 0) throw terrascope::IoError(out_dir + ": cannot write: " + std::strerror(errno));
+  // The folder first (core/base/output_paths.hpp): a file in its place, a folder one may not
+  // write or one that holds something (unless --force) ends the run before the world is built.
+  const auto rig = terrascope::sim::make_sim_rig();
+  std::vector<std::string> outputs;
+  for (const auto& cam : rig.cameras) outputs.push_back(cam.name + ".png");
+  terrascope::prepare_output_folder(out_dir, {}, force, outputs);
   const auto t0 = Clock::now();
   terrascope::sim::World world(terrascope::sim::WorldConfig{.seed = seed});
   const auto t1 = Clock::now();
@@ -64,7 +64,6 @@ int run_snapshot(double t_s, const std::string& out_dir, std::uint64_t seed) {
   terrascope::sim::Vehicle vehicle(world.config(), terrascope::sim::Route(world.layout().route_waypoints, 8.0), {}, 0);
   const auto t_ns = static_cast<std::int64_t>(t_s * 1e9);
   vehicle.advance_to(t_ns);
-  const auto rig = terrascope::sim::make_sim_rig();
   const Eigen::Isometry3d T_world_lidar = vehicle.T_world_imu(t_ns) * rig.T_imu_lidar;
   for (const auto& cam : rig.cameras) {
     const auto r0 = Clock::now();
@@ -118,6 +117,9 @@ int run_record(const RecordArgs& args) {
   config.render_cameras = args.cameras;
   config.camera_rate_hz = args.camera_rate_hz;
   config.nav.jumps_per_min = config.nav.dropouts_per_min = config.nav.spikes_per_min = args.glitches_per_min / 3.0;
+  // The pcap's path is checked before the drive is built (the log's folder by the writer).
+  const std::vector<std::filesystem::path> no_inputs;
+  if (!args.pcap_path.empty()) terrascope::check_output_file(args.pcap_path, no_inputs);
   const auto t0 = Clock::now();
   terrascope::sim::SimSource sim(config);
   terrascope::KittiRawWriter writer(args.out_dir, *sim.rig());
@@ -325,7 +327,10 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   CLI::App* snapshot = app.add_subcommand("snapshot", "Render the cameras at time T on the default route");
   snapshot->add_option("--time", t_s, "Seconds into the drive");
-  snapshot->add_option("--out", out_dir, "Output folder");
+  snapshot->add_option("--out", out_dir, "Output folder (one PNG per camera)");
+  bool snapshot_force = false;
+  snapshot->add_flag("--force", snapshot_force,
+                     "Write into an --out folder that holds files: the camera PNGs are replaced, the rest kept");
   snapshot->add_option("--seed", seed, "World seed");
   RecordArgs rec;
   CLI::App* record = app.add_subcommand("record", "Drive the default route and write it as a KITTI-raw-like log");
@@ -388,7 +393,7 @@ int main(int argc, char** argv) {
   rec.cameras = rec.camera_rate_hz > 0.0;
   return terrascope::cli::run_reporting([&] {
     if (app.got_subcommand(record)) return run_record(rec);
-    if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed);
+    if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed, snapshot_force);
     if (app.got_subcommand(serve)) return run_serve(serve_args);
     if (app.got_subcommand(replay)) return run_replay(replay_args);
     return terrascope::cli::kExitOk;

@@ -1,6 +1,8 @@
 #include "core/base/text_parse.hpp"
 
 #include <charconv>
+#include <climits>
+#include <cmath>
 
 namespace terrascope {
 namespace {
@@ -28,6 +30,14 @@ std::optional<std::vector<double>> parse_doubles(std::string_view text) {
     p = next;
   }
   return values;
+}
+
+std::optional<int> whole_int(double v) {
+  // The comparisons are false for NaN; INT_MAX and INT_MIN are exact as doubles.
+  if (!(v >= static_cast<double>(INT_MIN) && v <= static_cast<double>(INT_MAX)) || v != std::trunc(v)) {
+    return std::nullopt;
+  }
+  return static_cast<int>(v);
 }
 
 }  // namespace terrascope

@@ -3,6 +3,7 @@
 
 #include <bit>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 
 namespace terrascope::wire {
@@ -20,5 +21,11 @@ T get(const std::byte* in) {
   std::memcpy(&v, in, sizeof v);
   return v;
 }
+
+// A stamp on the wire (nanoseconds since the Unix epoch or the robot's start) is taken only in
+// [0, 2^62), up to the year 2116: within it the receiver's sums and differences of two stamps
+// and their periods cannot overflow (a forged stamp near INT64_MIN or INT64_MAX would).
+inline constexpr std::int64_t kMaxStampNs = std::int64_t{1} << 62;
+inline bool stamp_in_range(std::int64_t ns) { return ns >= 0 && ns < kMaxStampNs; }
 
 }  // namespace terrascope::wire

@@ -70,6 +70,7 @@ std::optional<NavDatagram> decode_nav_datagram(std::span<const std::byte> bytes,
     nav.position_sigma_m[i] = wire::get<float>(p + 84 + 4 * i);
     nav.attitude_sigma_rad[i] = wire::get<float>(p + 96 + 4 * i);
   }
+  if (!wire::stamp_in_range(s.stamp_ns)) return bad("stamp " + std::to_string(s.stamp_ns) + " ns out of range at byte 16");
   if (!(std::abs(s.lat_deg) <= 90.0)) return bad("latitude not within ±90° at byte 24");
   if (!(std::abs(s.lon_deg) <= 180.0)) return bad("longitude not within ±180° at byte 32");
   if (!std::isfinite(s.alt_m)) return bad("altitude not finite at byte 40");

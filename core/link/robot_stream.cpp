@@ -90,6 +90,11 @@ std::optional<CameraFrame> decode_camera_frame(std::span<const std::byte> payloa
   f.camera_index = std::to_integer<int>(payload[0]);
   f.sequence = wire::get<std::uint32_t>(payload.data() + 4);
   f.stamp_ns = wire::get<std::int64_t>(payload.data() + 8);
+  if (!wire::stamp_in_range(f.stamp_ns)) {
+    diagnostics.warn(WarningKind::kBadRecord,
+                     where + ": camera frame stamp " + std::to_string(f.stamp_ns) + " ns out of range (byte 8)");
+    return std::nullopt;
+  }
   f.jpeg.assign(payload.begin() + kCameraHeaderBytes, payload.end());
   return f;
 }

@@ -111,8 +111,9 @@ RigCalibration read_kitti_calibration(const std::filesystem::path& date_dir, std
     const auto& size = cam_to_cam.get((rectified ? "S_rect_" : "S_") + sfx, 2);
     CameraCalibration cam;
     cam.name = "image_" + sfx;
-    cam.width_px = static_cast<int>(size[0]);
-    cam.height_px = static_cast<int>(size[1]);
+    const std::optional<int> width = whole_int(size[0]), height = whole_int(size[1]);
+    cam.width_px = width.value_or(0);
+    cam.height_px = height.value_or(0);
     if (cam.width_px <= 0 || cam.height_px <= 0 || cam.width_px > 100000 || cam.height_px > 100000) {
       throw CalibrationError(cam_to_cam.path.string() + ": the size of camera " + sfx + " is not a valid image size");
     }

@@ -20,7 +20,12 @@ OxtsRecord parse_oxts_line(std::string_view line, const std::string& where) {
       throw ParseError(where + ": OXTS field " + std::to_string(i + 1) + " is not finite");
     }
   }
-  auto as_int = [&](std::size_t i) { return static_cast<int>(v[i]); };
+  // Fields 26–30 (navstat, numsats, posmode, velmode, orimode) are whole numbers.
+  auto as_int = [&](std::size_t i) {
+    const std::optional<int> n = whole_int(v[i]);
+    if (!n) throw ParseError(where + ": OXTS field " + std::to_string(i + 1) + " is not a whole number an int holds");
+    return *n;
+  };
   OxtsRecord r{v[0],  v[1],  v[2],  v[3],  v[4],  v[5],  v[6],  v[7],  v[8],  v[9],
                v[10], v[11], v[12], v[13], v[14], v[15], v[16], v[17], v[18], v[19],
                v[20], v[21], v[22], v[23], v[24], as_int(25), as_int(26), as_int(27), as_int(28), as_int(29)};

@@ -51,13 +51,13 @@ std::vector<NodeKey> MapStore::ground_node_keys() const {
 
 std::vector<ColoredVoxel> MapStore::voxels(NodeKey key, std::int64_t at_ns, std::int64_t max_batch) const {
   Statement s = impl_->prepare(
-      "SELECT batch, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND first_ns <= ? AND batch <= ?"
+      "SELECT batch, count, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND first_ns <= ? AND batch <= ?"
       " ORDER BY batch");
   s.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, at_ns).bind(4, max_batch);
   std::vector<ColoredVoxel> out;
   while (s.step()) {
     const std::vector<ColoredVoxel> block =
-        decode_voxels(s.blob(1), impl_->where + ": voxels of node (" + std::to_string(key.x) + ", " +
+        decode_voxels(s.blob(2), s.i64(1), impl_->where + ": voxels of node (" + std::to_string(key.x) + ", " +
                                      std::to_string(key.y) + ") in batch " + std::to_string(s.i64(0)));
     for (const ColoredVoxel& v : block) {
       if (v.stamp_ns <= at_ns) out.push_back(v);

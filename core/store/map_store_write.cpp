@@ -164,7 +164,12 @@ std::size_t MapStore::Impl::compact_node(NodeKey key, std::int64_t through) {
   std::int64_t first_batch = 0, merged_count = 0, blocks = 0;
   while (sizes.step()) {
     const std::int64_t count = sizes.i64(1);
-    if (blocks > 0 && count > merged_count) break;
+    if (count < 0 || count > kMaxVoxelsPerBlock) {  // a damaged row: left as it is, for verify to report
+      sizes.reset();
+      return 0;
+    }
+    // A merged block never holds more than a block may.
+    if (blocks > 0 && (count > merged_count || merged_count + count > kMaxVoxelsPerBlock)) break;
     first_batch = sizes.i64(0);
     merged_count += count;
     ++blocks;
@@ -172,7 +177,7 @@ std::size_t MapStore::Impl::compact_node(NodeKey key, std::int64_t through) {
   sizes.reset();
   if (blocks < 2) return 0;
   Statement& read = cached(
-      "SELECT batch, first_ns, ground, data FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND batch BETWEEN ? AND ?"
+      "SELECT batch, first_ns, ground, data, count FROM voxel_blocks WHERE node_x = ? AND node_y = ? AND batch BETWEEN ? AND ?"
       " ORDER BY batch");
   read.bind(1, std::int64_t{key.x}).bind(2, std::int64_t{key.y}).bind(3, first_batch).bind(4, through);
   std::vector<ColoredVoxel> voxels;
@@ -183,7 +188,7 @@ std::size_t MapStore::Impl::compact_node(NodeKey key, std::int64_t through) {
       last_batch = read.i64(0);
       first_ns = std::min(first_ns, read.i64(1));
       ground += read.i64(2);
-      const std::vector<ColoredVoxel> block = decode_voxels(read.blob(3), where + ": voxels of node (" +
+      const std::vector<ColoredVoxel> block = decode_voxels(read.blob(3), read.i64(4), where + ": voxels of node (" +
                                                                              std::to_string(key.x) + ", " +
                                                                              std::to_string(key.y) + ")");
       voxels.insert(voxels.end(), block.begin(), block.end());

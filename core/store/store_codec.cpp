@@ -25,6 +25,21 @@ T get(const std::uint8_t*& in) {
   return v;
 }
 
+// A PNG's width and height from its IHDR chunk, the first after the signature (bytes 16–23,
+// big-endian): read before the image is decoded, so that a header claiming a huge image is
+// refused without allocating it.
+bool png_header_is(std::span<const std::uint8_t> blob, std::uint32_t width, std::uint32_t height) {
+  static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (blob.size() < 24 || std::memcmp(blob.data(), kSignature, 8) != 0 || std::memcmp(blob.data() + 12, "IHDR", 4) != 0) {
+    return false;
+  }
+  const auto be32 = [&](std::size_t at) {
+    return std::uint32_t{blob[at]} << 24 | std::uint32_t{blob[at + 1]} << 16 | std::uint32_t{blob[at + 2]} << 8 |
+           std::uint32_t{blob[at + 3]};
+  };
+  return be32(16) == width && be32(20) == height;
+}
+
 }  // namespace
 
 Blob pack_records(std::span<const std::uint8_t> bytes, std::size_t record_size, std::size_t row_length, int level) {
@@ -47,11 +62,15 @@ Blob pack_records(std::span<const std::uint8_t> bytes, std::size_t record_size, 
 }
 
 std::vector<std::uint8_t> unpack_records(std::span<const std::uint8_t> blob, std::size_t record_size,
-                                         std::size_t row_length, std::string_view what) {
+                                         std::size_t row_length, std::size_t records, std::string_view what) {
   const unsigned long long raw = ZSTD_getFrameContentSize(blob.data(), blob.size());
-  if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || record_size == 0 || raw % record_size != 0 ||
-      raw > (std::uint64_t{1} << 32)) {
+  if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || record_size == 0) {
     throw ParseError(std::string(what) + ": not a valid compressed block (" + std::to_string(blob.size()) + " bytes)");
+  }
+  // Checked before allocating: the frame's own claim against what the block must hold.
+  if (raw != static_cast<unsigned long long>(records) * record_size) {
+    throw ParseError(std::string(what) + ": the compressed block claims " + std::to_string(raw) + " bytes, want " +
+                     std::to_string(records) + " records of " + std::to_string(record_size));
   }
   std::vector<std::uint8_t> shuffled(raw);
   const std::size_t size = ZSTD_decompress(shuffled.data(), shuffled.size(), blob.data(), blob.size());
@@ -86,8 +105,13 @@ Blob encode_voxels(std::span<const ColoredVoxel> voxels) {
   return pack_records(bytes, kVoxelRecordBytes, 0, 3);
 }
 
-std::vector<ColoredVoxel> decode_voxels(std::span<const std::uint8_t> blob, std::string_view what) {
-  const std::vector<std::uint8_t> bytes = unpack_records(blob, kVoxelRecordBytes, 0, what);
+std::vector<ColoredVoxel> decode_voxels(std::span<const std::uint8_t> blob, std::int64_t count, std::string_view what) {
+  if (count < 0 || count > kMaxVoxelsPerBlock) {
+    throw ParseError(std::string(what) + ": a block of " + std::to_string(count) + " voxels (at most " +
+                     std::to_string(kMaxVoxelsPerBlock) + ")");
+  }
+  const std::vector<std::uint8_t> bytes =
+      unpack_records(blob, kVoxelRecordBytes, 0, static_cast<std::size_t>(count), what);
   std::vector<ColoredVoxel> voxels(bytes.size() / kVoxelRecordBytes);
   const std::uint8_t* in = bytes.data();
   for (ColoredVoxel& v : voxels) {
@@ -116,11 +140,8 @@ Blob encode_node_colors(const GroundNode& node) {
 }
 
 void decode_node_colors(std::span<const std::uint8_t> blob, GroundNode& node, std::string_view what) {
-  const std::vector<std::uint8_t> bytes = unpack_records(blob, 4, kNodeCells, what);
-  if (bytes.size() != static_cast<std::size_t>(kNodeCellCount) * 4) {
-    throw ParseError(std::string(what) + ": node colors of " + std::to_string(bytes.size()) + " bytes, want " +
-                     std::to_string(kNodeCellCount * 4));
-  }
+  const std::vector<std::uint8_t> bytes =
+      unpack_records(blob, 4, kNodeCells, static_cast<std::size_t>(kNodeCellCount), what);
   for (std::size_t i = 0; i < static_cast<std::size_t>(kNodeCellCount); ++i) {
     const std::uint8_t q = bytes[i * 4];
     if (q <= node.color_quality[i]) continue;
@@ -154,12 +175,15 @@ Blob encode_texture(std::span<const std::uint32_t> texels, TextureCodec codec) {
 std::vector<std::uint32_t> decode_texture(std::span<const std::uint8_t> blob, TextureCodec codec, std::string_view what) {
   std::vector<std::uint32_t> texels(kTextureTexels);
   if (codec == TextureCodec::kZstd) {
-    const std::vector<std::uint8_t> bytes = unpack_records(blob, 4, kTextureSide, what);
-    if (bytes.size() != kTextureBytes) throw ParseError(std::string(what) + ": texture of the wrong size");
+    const std::vector<std::uint8_t> bytes =
+        unpack_records(blob, 4, kTextureSide, static_cast<std::size_t>(kTextureTexels), what);
     std::memcpy(texels.data(), bytes.data(), bytes.size());
     return texels;
   }
   if (codec != TextureCodec::kPng) throw ParseError(std::string(what) + ": unknown texture codec");
+  if (!png_header_is(blob, kTextureSide, kTextureSide)) {
+    throw ParseError(std::string(what) + ": not a 512 x 512 PNG (by its header)");
+  }
   const cv::Mat image = cv::imdecode(cv::Mat(1, static_cast<int>(blob.size()), CV_8U, const_cast<std::uint8_t*>(blob.data())),
                                      cv::IMREAD_UNCHANGED);
   if (image.empty() || image.type() != CV_8UC4 || image.rows != kTextureSide || image.cols != kTextureSide) {

@@ -21,13 +21,21 @@ using Blob = std::vector<std::uint8_t>;
 // `bytes` as records of `record_size` bytes, shuffled, each shuffled plane optionally
 // delta-coded along rows of `row_length` records (0: no delta), then zstd at `level`.
 Blob pack_records(std::span<const std::uint8_t> bytes, std::size_t record_size, std::size_t row_length, int level);
+// The inverse, for a blob that must hold exactly `records` records (what the row that holds the
+// blob says, or the fixed size of its kind): a frame that claims any other size is refused
+// before anything is allocated, so a few bytes cannot ask for gigabytes.
 std::vector<std::uint8_t> unpack_records(std::span<const std::uint8_t> blob, std::size_t record_size,
-                                         std::size_t row_length, std::string_view what);
+                                         std::size_t row_length, std::size_t records, std::string_view what);
 
 // Voxels: key, first point, intensity, first-seen time, color, quality, class (41 bytes each).
 inline constexpr std::size_t kVoxelRecordBytes = 41;
+// The most voxels one block may hold: a node's 128 × 128 columns full to the flag map window's
+// height (256 voxels), 172 MB decoded. A count above it is a damaged or forged row.
+inline constexpr std::int64_t kMaxVoxelsPerBlock = std::int64_t{128} * 128 * 256;
 Blob encode_voxels(std::span<const ColoredVoxel> voxels);
-std::vector<ColoredVoxel> decode_voxels(std::span<const std::uint8_t> blob, std::string_view what);
+// A block whose row says it holds `count` voxels (ParseError when the count is out of range or
+// the blob holds any other number).
+std::vector<ColoredVoxel> decode_voxels(std::span<const std::uint8_t> blob, std::int64_t count, std::string_view what);
 
 // A node's color-mesh vertex colors (RGB + quality per cell).
 Blob encode_node_colors(const GroundNode& node);

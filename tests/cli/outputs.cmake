@@ -55,3 +55,15 @@ execute_process(COMMAND ${CLI} export ${OUT}/m.terrain --out ${OUT}/b --force RE
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "export --force: ${rc} ${err}")
 endif()
+
+# terrascope-sim: snapshot's folder by the same policy (its camera PNGs replaced with --force,
+# the rest kept), record's --pcap checked before the drive.
+expect_refused("b: not empty" ${SIM} snapshot --time 1 --out ${OUT}/b)
+execute_process(COMMAND ${SIM} snapshot --time 1 --out ${OUT}/b --force RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/b/image_00.png OR NOT EXISTS ${OUT}/b/notes.txt)
+  message(FATAL_ERROR "snapshot --force: rc ${rc}, image_00.png or the user's notes.txt missing\n${err}")
+endif()
+expect_refused("json-folder: a folder, not a file" ${SIM} record --seconds 1 --out ${OUT}/rec2 --pcap ${OUT}/json-folder)
+if(EXISTS ${OUT}/rec2)
+  message(FATAL_ERROR "record wrote its log although its --pcap could not be written")
+endif()

@@ -30,7 +30,7 @@ endif()
 # `snapshot --out` naming a file: the reason, exit 1, before any work (was an uncaught
 # std::filesystem::filesystem_error, exit 134).
 file(WRITE ${OUT}/summary.json "{}")
-expect_run(1 "error: .*summary.json: cannot create the output folder" ${SIM} snapshot --time 1 --out ${OUT}/summary.json)
+expect_run(1 "error: .*summary.json: a file, not a folder" ${SIM} snapshot --time 1 --out ${OUT}/summary.json)
 
 # Every option that takes a time, a rate, a length or a speed names its unit in the help (and
 # CLI11 shows its default beside it).

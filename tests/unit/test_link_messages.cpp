@@ -85,6 +85,38 @@ TEST(NavDatagram, RefusesWhatIsNotOneAndSaysWhere) {
   EXPECT_NE(diag.messages()[2].find("latitude"), std::string::npos) << diag.messages()[2];
 }
 
+// A stamp the receiver's arithmetic could overflow on (sums and differences of two stamps and
+// their periods) is refused where it comes in: in [0, 2^62) only.
+TEST(NavDatagram, AStampOutOfRangeIsRefusedAndCameraFramesLikewise) {
+  const auto good = encode_nav_datagram(a_solution());
+  Diagnostics diag;
+  for (const std::int64_t stamp : {std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::min(),
+                                   std::int64_t{-1}, wire::kMaxStampNs}) {
+    auto forged = good;
+    wire::put(forged.data() + 16, stamp);
+    EXPECT_FALSE(decode_nav_datagram(forged, diag, "nav").has_value()) << stamp;
+  }
+  ASSERT_EQ(diag.count(WarningKind::kBadRecord), 4U);
+  EXPECT_NE(diag.messages()[0].find("nav: navigation datagram: stamp 9223372036854775807 ns out of range at byte 16"),
+            std::string::npos)
+      << diag.messages()[0];
+  auto latest = good;
+  wire::put(latest.data() + 16, wire::kMaxStampNs - 1);
+  EXPECT_TRUE(decode_nav_datagram(latest, diag, "nav").has_value());
+
+  CameraFrame f;
+  f.jpeg.assign(10, std::byte{1});
+  for (const std::int64_t stamp : {std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max()}) {
+    f.stamp_ns = stamp;
+    const auto frame = encode_camera_frame(f);
+    const std::span payload = std::span(frame).subspan(kStreamHeaderBytes);
+    EXPECT_FALSE(decode_camera_frame(payload, diag, "camera").has_value()) << stamp;
+  }
+  EXPECT_NE(diag.messages().back().find("camera: camera frame stamp 9223372036854775807 ns out of range (byte 8)"),
+            std::string::npos)
+      << diag.messages().back();
+}
+
 TEST(RobotStream, FramesComeOutWholeHoweverTheReadsSplitThem) {
   std::vector<std::byte> stream = encode_profile_frame("[robot]\nname = \"x\"\n");
   CameraFrame f;

@@ -9,8 +9,10 @@
 
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <random>
+#include <span>
 
 #include <tuple>
 
@@ -86,7 +88,7 @@ TEST(StoreCodec, VoxelsAndTexturesRoundTripAndDamageIsAParseError) {
   for (int i = 0; i < 500; ++i) voxels.push_back(voxel(i, -i, i % 7 - 3, 1000 + i, i % 3 ? VoxelClass::kGround : VoxelClass::kNonground, static_cast<std::uint8_t>(i)));
   const Blob blob = encode_voxels(voxels);
   EXPECT_LT(blob.size(), voxels.size() * kVoxelRecordBytes);
-  const std::vector<ColoredVoxel> back = decode_voxels(blob, "test");
+  const std::vector<ColoredVoxel> back = decode_voxels(blob, 500, "test");
   ASSERT_EQ(back.size(), voxels.size());
   for (std::size_t i = 0; i < voxels.size(); ++i) expect_same(back[i], voxels[i]);
 
@@ -100,7 +102,126 @@ TEST(StoreCodec, VoxelsAndTexturesRoundTripAndDamageIsAParseError) {
     EXPECT_THROW(decode_texture(damaged, codec, "test"), ParseError) << codec_name(codec);
   }
   Blob damaged(blob.begin(), blob.begin() + 10);
-  EXPECT_THROW(decode_voxels(damaged, "test"), ParseError);
+  EXPECT_THROW(decode_voxels(damaged, 500, "test"), ParseError);
+  EXPECT_THROW(decode_voxels(blob, 499, "test"), ParseError);  // a row that says one voxel fewer
+  EXPECT_THROW(decode_voxels(blob, -1, "test"), ParseError);
+}
+
+// A zstd frame by the format's specification (RFC 8878 §3.1.1): magic, a header descriptor
+// with an 8-byte content size and the single-segment flag, the content size `claimed`, and one
+// last raw block of `payload` bytes: 16 bytes and the payload.
+Blob zstd_frame_claiming(std::uint64_t claimed, std::size_t payload) {
+  Blob b{0x28, 0xB5, 0x2F, 0xFD, 0xE0};
+  for (int i = 0; i < 8; ++i) b.push_back(static_cast<std::uint8_t>(claimed >> (8 * i)));
+  const std::uint32_t block = 1U | (0U << 1) | static_cast<std::uint32_t>(payload) << 3;  // last, raw, size
+  for (int i = 0; i < 3; ++i) b.push_back(static_cast<std::uint8_t>(block >> (8 * i)));
+  b.insert(b.end(), payload, 0x41);
+  return b;
+}
+
+// CRC-32 as PNG chunks use it (ISO 3309, reflected polynomial 0xEDB88320), bit by bit.
+std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
+  std::uint32_t c = 0xFFFFFFFFU;
+  for (const std::uint8_t b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320U & (0U - (c & 1U)));
+  }
+  return c ^ 0xFFFFFFFFU;
+}
+
+// Runs `f` in a child whose address space is capped at 512 MB more than now; returns the
+// child's exit code (f's), or 99 when it died of something (an allocation beyond the cap
+// throws std::bad_alloc: exit 98; any other exception: 96).
+int with_memory_cap(const std::function<int()>& f) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    std::ifstream statm("/proc/self/statm");
+    std::uint64_t pages = 0;
+    statm >> pages;
+    const rlim_t cap = pages * static_cast<rlim_t>(::sysconf(_SC_PAGESIZE)) + (rlim_t{512} << 20);
+    const rlimit limit{cap, cap};
+    if (::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(97);
+    try {
+      ::_exit(f());
+    } catch (const std::bad_alloc&) {
+      ::_exit(98);
+    } catch (...) {  // nothing may leave the child (it would go on running the tests)
+      ::_exit(96);
+    }
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 99;
+}
+
+// A 45-byte voxel blob whose frame claims 4 GiB is refused from its header, with the memory it
+// had: in a child capped at 512 MB more, the decode throws ParseError naming the claim, never
+// std::bad_alloc. So are node colors and a texture that claim more than they hold, and a PNG
+// texture whose header claims 60000 × 60000.
+TEST(StoreCodec, ABlobThatClaimsGigabytesIsRefusedBeforeAllocating) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves more address space than the cap allows";
+#endif
+  const Blob bomb = zstd_frame_claiming(std::uint64_t{1} << 32, 29);
+  ASSERT_EQ(bomb.size(), 45U);
+  auto refused = [](const std::function<void()>& decode, const std::string& words) {
+    return with_memory_cap([&] {
+      try {
+        decode();
+      } catch (const ParseError& e) {
+        return std::string(e.what()).find(words) != std::string::npos ? 0 : 2;
+      }
+      return 1;
+    });
+  };
+  EXPECT_EQ(refused([&] { decode_voxels(bomb, 12, "block"); }, "block: the compressed block claims 4294967296 bytes"), 0);
+  EXPECT_EQ(refused([&] { decode_voxels(bomb, kMaxVoxelsPerBlock + 1, "block"); }, "block: a block of"), 0);
+  GroundNode node(NodeKey{0, 0});
+  EXPECT_EQ(refused([&] { decode_node_colors(bomb, node, "colors"); }, "colors: the compressed block claims"), 0);
+  EXPECT_EQ(refused([&] { decode_texture(bomb, TextureCodec::kZstd, "texture"); }, "texture: the compressed block claims"), 0);
+  // A real PNG texture with its IHDR saying 30000 × 30000 (3.6 GB of RGBA, under OpenCV's own
+  // pixel limit), its chunk CRC made good again so that only the size is wrong.
+  Blob png = encode_texture(std::vector<std::uint32_t>(kTextureTexels, 0U), TextureCodec::kPng);
+  for (std::size_t at : {16U, 20U}) png[at] = 0, png[at + 1] = 0, png[at + 2] = 0x75, png[at + 3] = 0x30;
+  const std::uint32_t crc = crc32_of(std::span(png).subspan(12, 17));  // "IHDR" and its 13 bytes
+  for (int i = 0; i < 4; ++i) png[29 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (24 - 8 * i));
+  EXPECT_EQ(refused([&] { decode_texture(png, TextureCodec::kPng, "png"); }, "png: not a 512 x 512 PNG (by its header)"), 0);
+}
+
+// The same bomb in a map file: `verify` reports the block (naming the node and the claim) and
+// goes on, within the memory cap; the other node's voxels still read.
+TEST(MapStore, VerifyReportsABlobBombWithinItsMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves more address space than the cap allows";
+#endif
+  const fs::path path = temp_map("bomb.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    store.write(batch(0, 1.0, 10));
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE voxel_blocks SET data = ? WHERE node_x = 0", -1, &st, nullptr), SQLITE_OK);
+    const Blob bomb = zstd_frame_claiming(std::uint64_t{1} << 32, 29);
+    sqlite3_bind_blob(st, 1, bomb.data(), static_cast<int>(bomb.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  }
+  const int rc = with_memory_cap([&] {
+    const VerifyReport r = MapStore(path, MapOpen::kView).verify();
+    bool named = false;
+    for (const std::string& p : r.problems) {
+      named = named || (p.find("voxels of node (0, 0)") != std::string::npos &&
+                        p.find("claims 4294967296 bytes") != std::string::npos);
+    }
+    if (!named) return 1;
+    return MapStore(path, MapOpen::kView).voxels({1, 0}).size() == 1 ? 0 : 2;
+  });
+  EXPECT_EQ(rc, 0) << "1: verify did not name the block, 2: node (1, 0) did not read, 98: out of memory";
 }
 
 TEST(MapStore, WhatIsWrittenReadsBackByNodeAndTime) {

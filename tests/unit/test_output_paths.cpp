@@ -1,12 +1,17 @@
 // Outputs are checked before the work (core/base/output_paths.hpp): a folder is made or must be
 // empty (with --force, what the program writes there is replaced and the rest kept), never a
-// file, never inside an input; a file's folder is made, and a folder is no file.
+// file, never inside an input; a file's folder is made, and a folder is no file; a folder one may
+// not write is refused saying so.
 
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <fstream>
 #include <string>
 #include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -108,6 +113,43 @@ TEST_F(OutputPaths, NothingIsWrittenIntoAnInput) {
   // A sibling whose name begins like the input's is not inside it.
   prepare_output_folder(dir_ / "drive20-out", inputs, false, outputs_);
   EXPECT_TRUE(fs::is_directory(dir_ / "drive20-out"));
+}
+
+// A folder one may not write: both checks say "Permission denied" before any work. Root writes
+// anything, so when the tests run as root (CI does) the checks run in a child that has become
+// the unprivileged user nobody.
+TEST_F(OutputPaths, AFolderOneMayNotWriteIsRefusedSayingPermissionDenied) {
+  const fs::path locked = dir_ / "locked";
+  fs::create_directories(locked);
+  fs::permissions(locked, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                              fs::perms::others_read | fs::perms::others_exec);
+  const bool root = ::geteuid() == 0;
+  if (!root) fs::permissions(locked, fs::perms::owner_write, fs::perm_options::remove);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    if (root && (::setgid(65534) != 0 || ::setuid(65534) != 0)) ::_exit(10);
+    int failed = 0;
+    const std::vector<fs::path> no_inputs;
+    const std::string folder = refusal([&] { prepare_output_folder(locked, no_inputs, false, {}); });
+    if (folder.find(locked.string() + ": cannot write here: Permission denied") == std::string::npos) {
+      std::fprintf(stderr, "folder: %s\n", folder.c_str());
+      failed |= 1;
+    }
+    const std::string file = refusal([&] { check_output_file(locked / "drive.terrain", no_inputs); });
+    if (file.find(locked.string() + ": cannot write here: Permission denied") == std::string::npos) {
+      std::fprintf(stderr, "file: %s\n", file.c_str());
+      failed |= 2;
+    }
+    ::_exit(failed);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  fs::permissions(locked, fs::perms::owner_all);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_NE(WEXITSTATUS(status), 10) << "could not become nobody";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the folder check, 2: the file check said something else (stderr above)";
+  EXPECT_TRUE(fs::is_empty(locked));  // nothing left behind
 }
 
 }  // namespace

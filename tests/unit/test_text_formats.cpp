@@ -1,5 +1,8 @@
 // Text formats: timestamps, OXTS records, KITTI calibration files.
 
+#include <limits>
+#include <utility>
+
 #include <gtest/gtest.h>
 
 #include <string>
@@ -55,6 +58,37 @@ TEST(OxtsRecord, ShortOrMalformedLinesAreParseErrorsNamingTheField) {
   std::string wild = "149.0 8.4 114.0";  // latitude out of range
   for (int i = 3; i < 30; ++i) wild += " 0";
   EXPECT_THROW(parse_oxts_line(wild, "f:1"), ParseError);
+}
+
+// The integer fields (26–30) of an OXTS line are whole numbers an int holds: 1e12 (which a plain
+// cast turns into undefined behaviour) and 4.5 are refused naming the field.
+TEST(OxtsRecord, AnIntegerFieldOutOfRangeOrFractionalIsAParseErrorNamingIt) {
+  auto line_with = [](int field, const std::string& value) {
+    std::string line = "49.0 8.4 114.0";
+    for (int i = 4; i <= 30; ++i) line += " " + (i == field ? value : std::string("4"));
+    return line;
+  };
+  EXPECT_EQ(parse_oxts_line(line_with(27, "11"), "f:1").numsats, 11);
+  for (const auto& [field, value] : {std::pair{26, "1e12"}, std::pair{27, "4.5"}, std::pair{30, "-3e9"}}) {
+    try {
+      parse_oxts_line(line_with(field, value), "f:1");
+      FAIL() << "field " << field << " = " << value << " must not parse";
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("f:1: OXTS field " + std::to_string(field) + " is not a whole number"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(TextParse, WholeIntTakesOnlyWholeNumbersAnIntHolds) {
+  EXPECT_EQ(whole_int(4.0), 4);
+  EXPECT_EQ(whole_int(-2147483648.0), std::numeric_limits<int>::min());
+  EXPECT_EQ(whole_int(2147483647.0), std::numeric_limits<int>::max());
+  for (const double bad : {2147483648.0, -2147483649.0, 0.5, 1e300, std::numeric_limits<double>::quiet_NaN(),
+                           std::numeric_limits<double>::infinity()}) {
+    EXPECT_FALSE(whole_int(bad).has_value()) << bad;
+  }
 }
 
 }  // namespace
