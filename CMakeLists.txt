@@ -12,6 +12,13 @@ option(TERRASCOPE_BUILD_TESTS "Build the unit tests" ON)
 option(TERRASCOPE_BUILD_BENCHMARKS "Build the Google Benchmark programs (needs PCL, OctoMap)" ON)
 option(TERRASCOPE_BUILD_UI "Build the Qt6 user interface" ON)
 option(TERRASCOPE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+# The parts the fuzz targets reach, built a second time with AddressSanitizer and UBSan (no
+# recovery), so that the test suite replays every fuzz corpus and its mutations under them
+# (tests/fuzz/). Off where the whole build is sanitized already or fuzzes with libFuzzer.
+option(TERRASCOPE_SANITIZED_PARSERS "Also build the parsing parts with ASan + UBSan for the fuzz replays" ON)
+if(TERRASCOPE_BUILD_FUZZERS OR CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(TERRASCOPE_SANITIZED_PARSERS OFF)
+endif()
 
 include(GNUInstallDirs)
 include(TerrascopeWarnings)

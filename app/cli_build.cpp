@@ -45,6 +45,7 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
                  "Keep a node texture version at most this often (seconds) in the map")
       ->check(CLI::PositiveNumber);
   add_texture_codec_option(cmd, args.texture_codec);
+  add_durability_option(cmd, args.durability);
   cmd.add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
   add_ground_method_option(cmd, args.method);
   add_attitude_smoothing_option(cmd, args.attitude_smoothing);
@@ -173,6 +174,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
     store.source_name = source->name();
     store.write.texture_version_period_ns = static_cast<std::int64_t>(args.texture_version_s * 1e9);
     store.write.texture_codec = args.texture_codec;
+    store.write.durability = args.durability;
     config.store = store;
   }
   TerrainPipeline pipeline(*source, config);

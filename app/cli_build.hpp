@@ -33,6 +33,7 @@ struct BuildArgs {
   double rss_period_s = 30.0;       // resident memory sampled every this many seconds of log
   double texture_version_s = 5.0;   // texture versions kept at most this often per node
   TextureCodec texture_codec = MapWriteConfig{}.texture_codec;
+  Durability durability = MapWriteConfig{}.durability;
   std::string top_view_path;
   GroundMethod method = GroundSegmentationConfig{}.method;
   AttitudeSmoothing attitude_smoothing = TrajectoryConfig{}.attitude_smoothing;

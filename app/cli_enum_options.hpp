@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/geometry/pose.hpp"
+#include "core/store/map_store.hpp"
 #include "core/store/store_codec.hpp"
 #include "core/terrain/ground_segmentation.hpp"
 #include "gpu/texture_backend.hpp"
@@ -50,6 +51,12 @@ inline void add_ground_method_option(CLI::App& cmd, GroundMethod& value) {
 inline void add_texture_codec_option(CLI::App& cmd, TextureCodec& value) {
   add_enum_option(cmd, "--texture-codec", value, {{"zstd", TextureCodec::kZstd}, {"png", TextureCodec::kPng}},
                   "Node textures in the map: zstd (default) or png");
+}
+
+inline void add_durability_option(CLI::App& cmd, Durability& value) {
+  add_enum_option(cmd, "--durability", value, {{"normal", Durability::kNormal}, {"full", Durability::kFull}},
+                  "Map commits: normal (the default: a batch reported durable survives a crash of the program, "
+                  "not always a power loss) or full (every commit synced: it survives a power loss too)");
 }
 
 // `--texture`: all four painters (cpu, gl, auto, off), or without `off` where a painter is needed.

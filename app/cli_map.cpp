@@ -9,6 +9,7 @@
 #include "app/cli_output.hpp"
 #include "app/cli_build.hpp"
 #include "core/base/output_paths.hpp"
+#include "core/store/map_grid.hpp"
 #include "core/store/map_store.hpp"
 #include "core/pipeline/map_export.hpp"
 
@@ -45,8 +46,11 @@ int run_info(const MapArgs& args) {
   if (i.anchor) std::printf("  anchor      %.8f, %.8f, %.2f m\n", i.anchor->lat_deg, i.anchor->lon_deg, i.anchor->alt_m);
   std::printf("  sessions    %lld, batches %lld, %.1f s of data, %.3f km driven\n", static_cast<long long>(i.sessions),
               static_cast<long long>(i.batches), seconds(i.last_ns - i.first_ns), km);
+  // Nodes of the map's own grid; the span in doubles (a damaged index cannot overflow it).
+  const double node_m = stored_grid(store).value_or(GridConfig{}).node_size_m();
+  auto span_m = [&](std::int32_t lo, std::int32_t hi) { return (static_cast<double>(hi) - lo + 1.0) * node_m; };
   std::printf("  extent      nodes (%d, %d) to (%d, %d): %.1f m x %.1f m\n", i.min_node.x, i.min_node.y, i.max_node.x,
-              i.max_node.y, (i.max_node.x - i.min_node.x + 1) * 12.8, (i.max_node.y - i.min_node.y + 1) * 12.8);
+              i.max_node.y, span_m(i.min_node.x, i.max_node.x), span_m(i.min_node.y, i.max_node.y));
   std::printf("  voxels      %lld (%lld ground) in %lld nodes\n", static_cast<long long>(i.voxels),
               static_cast<long long>(i.ground_voxels), static_cast<long long>(i.nodes));
   std::printf("  textures    %lld nodes, %lld versions\n", static_cast<long long>(i.textures),

@@ -6,6 +6,7 @@
 //   2  a usage error            3  an internal error (a bug: please report it)
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -105,8 +106,11 @@ inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** arg
 }
 
 // Runs the program's work and reports whatever escapes it: terrascope::Error as "error: …"
-// (exit 1), anything else as "internal error: …" (exit 3).
+// (exit 1), anything else as "internal error: …" (exit 3). A file-size limit (ulimit -f) would
+// kill the program with SIGXFSZ and no word: ignored, the write fails instead (EFBIG) and the
+// writer reports it naming the file.
 inline int run_reporting(const std::function<int()>& work) {
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     return work();
   } catch (const Error& e) {

@@ -35,6 +35,7 @@
 #include "core/logs/kitti_raw_writer.hpp"
 #include "core/logs/pcap_reader.hpp"
 #include "core/logs/pcap_writer.hpp"
+#include "core/logs/replay_timing.hpp"
 #include "core/sensors/velodyne_packet.hpp"
 #include "sim/route.hpp"
 #include "sim/sim_camera.hpp"
@@ -284,14 +285,20 @@ int run_replay(const ReplayArgs& args) {
   terrascope::LinkFaultConfig fc{
       .loss = args.loss, .reorder = args.reorder, .duplicate = args.duplicate, .seed = args.seed};
   terrascope::LinkFaults data_faults(fc), position_faults(fc);
-  std::optional<std::int64_t> first_ns;
+  terrascope::ReplayTiming timing(args.speed);
   const Steady::time_point start = Steady::now();
   std::size_t sent = 0, data = 0, position = 0;
   double late_ms_max = 0.0;
   while (const std::optional<terrascope::UdpDatagram> d = reader.next()) {
-    if (!first_ns) first_ns = d->capture_ns;
-    const std::int64_t t = d->capture_ns - *first_ns;
-    const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / args.speed));
+    const std::size_t jumps_before = timing.jumps();
+    const std::int64_t due_ns = timing.due_ns(d->capture_ns);
+    if (timing.jumps() > jumps_before && timing.jumps() <= 5) {
+      std::fprintf(stderr, "replay: packet %zu's stamp jumps %+.3f s from the one before: sent right after it%s\n",
+                   data + position + 1, static_cast<double>(timing.last_jump_ns()) * 1e-9,
+                   timing.jumps() == 5 ? " (further jumps are only counted)" : "");
+    }
+    const std::int64_t t = static_cast<std::int64_t>(static_cast<double>(due_ns) * args.speed);  // capture time, for the faults
+    const auto due = start + std::chrono::nanoseconds(due_ns);
     const auto now = Steady::now();
     if (due > now) {
       std::this_thread::sleep_until(due);
@@ -307,9 +314,10 @@ int run_replay(const ReplayArgs& args) {
   }
   std::printf(
       "replayed %s: %zu data and %zu position packets over %.1f s (%.2fx), %zu datagrams sent; late by at "
-      "most %.0f ms; faults: %zu lost, %zu reordered, %zu duplicated\n",
+      "most %.0f ms; %zu stamp jumps over %.0f s taken out; faults: %zu lost, %zu reordered, %zu duplicated\n",
       args.capture.c_str(), data, position, std::chrono::duration<double>(Steady::now() - start).count(), args.speed,
-      sent, late_ms_max, data_faults.counts().lost + position_faults.counts().lost,
+      sent, late_ms_max, timing.jumps(), static_cast<double>(terrascope::ReplayTiming::kDefaultMaxGapNs) * 1e-9,
+      data_faults.counts().lost + position_faults.counts().lost,
       data_faults.counts().reordered + position_faults.counts().reordered,
       data_faults.counts().duplicated + position_faults.counts().duplicated);
   return 0;

@@ -54,4 +54,29 @@ function(terrascope_add_part name)
   endforeach()
   target_link_libraries(terrascope_${name} PUBLIC ${uses} ${PART_PUBLIC} PRIVATE ${PART_PRIVATE})
   terrascope_set_warnings(terrascope_${name})
+  if(TERRASCOPE_SANITIZED_PARSERS AND name IN_LIST TERRASCOPE_SANITIZED_PARTS)
+    terrascope_add_sanitized_twin(${name} SOURCES ${PART_SOURCES} PUBLIC ${PART_PUBLIC} PRIVATE ${PART_PRIVATE})
+  endif()
+endfunction()
+
+# The parts the fuzz targets reach (every decoder, reader, codec and the store's blob decoding
+# with what they stand on) and their sanitized twins, terrascope_<part>_san: the same sources and
+# table, built with AddressSanitizer and UBSan that stops at the first report. What links a twin
+# is linked with both sanitizers too.
+set(TERRASCOPE_SANITIZED_PARTS base geometry sensors logs terrain store link)
+# GCC leaves float-cast-overflow out of "undefined": named here.
+set(TERRASCOPE_SANITIZE_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer)
+function(terrascope_add_sanitized_twin name)
+  cmake_parse_arguments(PART "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(terrascope_${name}_san STATIC ${PART_SOURCES})
+  target_include_directories(terrascope_${name}_san PUBLIC ${PROJECT_SOURCE_DIR})
+  set(uses "")
+  foreach(p ${TERRASCOPE_USES_${name}})
+    list(APPEND uses terrascope_${p}_san)
+  endforeach()
+  target_link_libraries(terrascope_${name}_san PUBLIC ${uses} ${PART_PUBLIC} PRIVATE ${PART_PRIVATE})
+  target_compile_options(terrascope_${name}_san PRIVATE ${TERRASCOPE_SANITIZE_FLAGS})
+  target_link_options(terrascope_${name}_san INTERFACE ${TERRASCOPE_SANITIZE_FLAGS})
+  # No warning flags: the part's own build checks the same sources (and GCC 12 warns falsely
+  # about some sanitized code at -O2).
 endfunction()

@@ -40,6 +40,8 @@ add_executable(terrascope_core_tests
   support/texture_scene.cpp
   unit/test_nmea.cpp
   unit/test_pcap.cpp
+  unit/test_replay_timing.cpp
+  unit/test_power_loss.cpp
   unit/test_velodyne_decoder.cpp
   unit/test_velodyne_packet.cpp
   unit/test_velodyne_real_captures.cpp

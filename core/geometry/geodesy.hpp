@@ -1,6 +1,8 @@
 #pragma once
 // WGS84 geodetic <-> ECEF <-> local ENU (east, north, up) about a geodetic anchor.
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace terrascope {
@@ -10,6 +12,12 @@ struct Geodetic {
   double lon_deg = 0.0;
   double alt_m = 0.0;  // height above the WGS84 ellipsoid
 };
+
+// A place on Earth: finite, latitude within ±90°, longitude within ±180°, height between the
+// deepest ocean floor and the edge of space (−12 km to 100 km).
+inline bool on_earth(const Geodetic& g) {
+  return std::abs(g.lat_deg) <= 90.0 && std::abs(g.lon_deg) <= 180.0 && g.alt_m >= -12'000.0 && g.alt_m <= 100'000.0;
+}
 
 namespace wgs84 {
 inline constexpr double kSemiMajorAxis_m = 6378137.0;

@@ -203,6 +203,7 @@ LinkRecordingSource::LinkRecordingSource(const std::filesystem::path& folder)
     stamps_.push_back(b->stamp_ns);
   }
   diagnostics_.merge(index.diagnostics);
+  diagnostics_.merge(index.pcap.diagnostics());  // the capture's own: damaged records, foreign ports
   diagnostics_.merge(index.assembler.diagnostics());
   if (stamps_.empty()) throw Error(folder.string() + ": no LiDAR sweep in the recording");
 }

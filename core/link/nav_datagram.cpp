@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "core/base/wire_bytes.hpp"
+#include "core/geometry/geodesy.hpp"
 
 namespace terrascope {
 namespace {
@@ -73,7 +74,7 @@ std::optional<NavDatagram> decode_nav_datagram(std::span<const std::byte> bytes,
   if (!wire::stamp_in_range(s.stamp_ns)) return bad("stamp " + std::to_string(s.stamp_ns) + " ns out of range at byte 16");
   if (!(std::abs(s.lat_deg) <= 90.0)) return bad("latitude not within ±90° at byte 24");
   if (!(std::abs(s.lon_deg) <= 180.0)) return bad("longitude not within ±180° at byte 32");
-  if (!std::isfinite(s.alt_m)) return bad("altitude not finite at byte 40");
+  if (!on_earth(Geodetic{s.lat_deg, s.lon_deg, s.alt_m})) return bad("altitude not on Earth (−12 km to 100 km) at byte 40");
   for (const double a : {s.roll_rad, s.pitch_rad, s.yaw_rad}) {
     if (!(std::abs(a) <= 100.0)) return bad("attitude not a finite angle at bytes 48–71");
   }

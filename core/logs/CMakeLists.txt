@@ -7,5 +7,6 @@ terrascope_add_part(logs
     kitti_raw_writer.cpp
     pcap_reader.cpp
     pcap_writer.cpp
+    replay_timing.cpp
     velodyne_pcap_source.cpp
   PRIVATE opencv_imgcodecs PkgConfig::PCAP)

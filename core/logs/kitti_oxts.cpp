@@ -4,6 +4,7 @@
 
 #include "core/base/error.hpp"
 #include "core/base/text_parse.hpp"
+#include "core/geometry/geodesy.hpp"
 
 namespace terrascope {
 
@@ -31,6 +32,9 @@ OxtsRecord parse_oxts_line(std::string_view line, const std::string& where) {
                v[20], v[21], v[22], v[23], v[24], as_int(25), as_int(26), as_int(27), as_int(28), as_int(29)};
   if (std::abs(r.lat_deg) > 90.0 || std::abs(r.lon_deg) > 180.0) {
     throw ParseError(where + ": OXTS latitude/longitude out of range");
+  }
+  if (!on_earth(Geodetic{r.lat_deg, r.lon_deg, r.alt_m})) {
+    throw ParseError(where + ": OXTS altitude " + std::to_string(r.alt_m) + " m is not on Earth (−12 km to 100 km)");
   }
   if (std::abs(r.roll_rad) > 7.0 || std::abs(r.pitch_rad) > 7.0 || std::abs(r.yaw_rad) > 7.0) {
     throw ParseError(where + ": OXTS attitude out of range (radians expected)");

@@ -105,12 +105,12 @@ void KittiRawReader::index_frames() {
     const auto t = stamp_of(stamps, id);
     if (!t) {
       diagnostics_.warn(WarningKind::kBadRecord,
-                        where + ":" + std::to_string(id + 1) + ": no timestamp for sweep " + frame_file(id, ".bin"));
+                        where + ":" + std::to_string(std::int64_t{id} + 1) + ": no timestamp for sweep " + frame_file(id, ".bin"));
       continue;
     }
     if (!frames_.empty() && *t <= frames_.back().stamp_ns) {
       diagnostics_.warn(WarningKind::kNonMonotonicTime,
-                        where + ":" + std::to_string(id + 1) + ": time does not increase; sweep " +
+                        where + ":" + std::to_string(std::int64_t{id} + 1) + ": time does not increase; sweep " +
                             frame_file(id, ".bin") + " dropped");
       continue;
     }
@@ -171,7 +171,7 @@ void KittiRawReader::load_oxts() {
       const OxtsRecord r = parse_oxts_line(line, file.string() + ":1");
       if (!nav_.empty() && *t <= nav_.back().stamp_ns) {
         diagnostics_.warn(WarningKind::kNonMonotonicTime,
-                          (dir / "timestamps.txt").string() + ":" + std::to_string(id + 1) +
+                          (dir / "timestamps.txt").string() + ":" + std::to_string(std::int64_t{id} + 1) +
                               ": time does not increase; OXTS record skipped");
         continue;
       }

@@ -5,9 +5,13 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "core/store/map_store_impl.hpp"
 
@@ -40,6 +44,46 @@ const std::array<const char*, kMapSchemaVersion> kMigrations = {
     "ALTER TABLE batches ADD COLUMN last_voxel_ns INTEGER;"
 };
 
+// The tables and columns of the current schema (kMigrations run to the end): a map that lacks
+// any of them is refused, whatever its version says.
+struct TableColumns {
+  const char* table;
+  std::array<const char*, 12> columns;  // nullptr-terminated
+};
+constexpr std::array<TableColumns, 6> kSchema{{
+    {"meta", {"key", "value"}},
+    {"sessions", {"id", "started_unix", "source"}},
+    {"batches", {"idx", "session", "stamp_ns", "voxels", "px", "py", "pz", "qw", "qx", "qy", "qz", "last_voxel_ns"}},
+    {"voxel_blocks", {"node_x", "node_y", "batch", "first_ns", "count", "ground", "data"}},
+    {"node_colors", {"node_x", "node_y", "created_ns", "batch", "data"}},
+    {"textures", {"node_x", "node_y", "valid_from_ns", "stamp_ns", "revision", "codec", "data"}},
+}};
+
+// `path` as the path of an SQLite "file:" URI: every byte but letters, digits and "-._~/"
+// percent-encoded, so that a "#", "?" or "%" in a file name stays part of the name.
+std::string uri_path(const std::filesystem::path& path) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  std::string out;
+  for (const char c : path.string()) {
+    const auto u = static_cast<unsigned char>(c);
+    if ((u >= 'a' && u <= 'z') || (u >= 'A' && u <= 'Z') || (u >= '0' && u <= '9') || c == '-' || c == '.' ||
+        c == '_' || c == '~' || c == '/') {
+      out += c;
+    } else {
+      out += '%';
+      out += kHex[u >> 4];
+      out += kHex[u & 15U];
+    }
+  }
+  return out;
+}
+
+std::uintmax_t file_size_or_zero(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  return ec ? 0 : size;
+}
+
 std::int64_t unix_now() {
   return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -52,8 +96,16 @@ void MapStore::Impl::open(const std::filesystem::path& path) {
   if (mode != MapOpen::kWrite && !exists) throw StoreError(where + ": no such map file");
   if (exists && std::filesystem::is_directory(path, ec)) throw StoreError(where + ": is a folder, not a map file");
 
+  // The write-ahead log a writer that did not close left (a crash, or one still writing): its
+  // batches are committed and must be read, never skipped.
+  const std::uintmax_t wal_bytes = file_size_or_zero(path.string() + "-wal");
+  if (mode != MapOpen::kWrite && file_size_or_zero(path) == 0 && wal_bytes == 0) {
+    throw StoreError(where + ": an empty file (0 bytes), not a map");
+  }
+
   int flags = SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX;
-  std::string uri = "file:" + path.string();
+  std::string uri = "file:" + uri_path(path);
+  bool immutable = false;
   if (mode == MapOpen::kWrite) {
     flags |= SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
     if (exists && ::access(path.c_str(), W_OK) != 0) {
@@ -61,10 +113,14 @@ void MapStore::Impl::open(const std::filesystem::path& path) {
     }
   } else {
     flags |= SQLITE_OPEN_READONLY;
-    // A read-only file (or folder) cannot take the WAL's shared-memory file: read it as an
-    // immutable file. A writer closed cleanly leaves no WAL behind.
-    const bool writable = ::access(path.c_str(), W_OK) == 0 && ::access(path.parent_path().empty() ? "." : path.parent_path().c_str(), W_OK) == 0;
-    uri += mode == MapOpen::kView && !writable ? "?immutable=1" : "?mode=ro";
+    // A file (or folder) this user may not write cannot take the WAL index (-shm). Without a
+    // write-ahead log (a writer that closed cleanly leaves none) it is read as an immutable
+    // file; with one, SQLite reads the log through the -shm the writer left, read-only, and a
+    // map it cannot read that way is refused below rather than shown without its newest batches.
+    const bool writable = ::access(path.c_str(), W_OK) == 0 &&
+                          ::access(path.parent_path().empty() ? "." : path.parent_path().c_str(), W_OK) == 0;
+    immutable = mode == MapOpen::kView && !writable && wal_bytes == 0;
+    uri += immutable ? "?immutable=1" : "?mode=ro";
   }
   const int rc = sqlite3_open_v2(uri.c_str(), &db, flags, nullptr);
   if (rc != SQLITE_OK) {
@@ -73,6 +129,13 @@ void MapStore::Impl::open(const std::filesystem::path& path) {
   }
   sqlite3_extended_result_codes(db, 0);
   sqlite3_busy_timeout(db, 5000);
+  if (mode != MapOpen::kWrite && wal_bytes > 0 &&
+      sqlite3_exec(db, "SELECT count(*) FROM sqlite_schema", nullptr, nullptr, nullptr) != SQLITE_OK) {
+    throw StoreError(where + ": has a write-ahead log of " + std::to_string(wal_bytes) +
+                     " bytes from a writer that did not close (" + sqlite3_errmsg(db) +
+                     "), which this user cannot read without writing beside the map: open it once as a user "
+                     "who may write its folder, or copy the map with its -wal and -shm files");
+  }
 }
 
 // Is it a map, and of which schema?
@@ -85,6 +148,7 @@ std::int64_t MapStore::Impl::schema_version() const {
                      "): open it with a newer Terrascope");
   }
   if (version == 0 && tables > 0) throw StoreError(where + ": an SQLite database, but not a Terrascope map");
+  if (version == 0 && mode != MapOpen::kWrite) throw StoreError(where + ": an empty SQLite database, not a map");
   if (version > 0) {
     const auto format = [&]() -> std::optional<std::string> {
       Statement s = prepare("SELECT value FROM meta WHERE key = 'format'");
@@ -93,6 +157,22 @@ std::int64_t MapStore::Impl::schema_version() const {
     if (format != kFormat) throw StoreError(where + ": an SQLite database, but not a Terrascope map");
   }
   return version;
+}
+
+void MapStore::Impl::check_schema() const {
+  for (const TableColumns& t : kSchema) {
+    Statement s = prepare("SELECT name FROM pragma_table_info(?)");
+    s.bind(1, std::string(t.table));
+    std::vector<std::string> have;
+    while (s.step()) have.push_back(s.text(0));
+    if (have.empty()) throw StoreError(where + ": the map lacks its table '" + t.table + "' (damaged, or not written by Terrascope)");
+    for (const char* column : t.columns) {
+      if (column == nullptr) break;
+      if (std::find(have.begin(), have.end(), column) == have.end()) {
+        throw StoreError(where + ": the map's table '" + t.table + "' lacks its column '" + column + "'");
+      }
+    }
+  }
 }
 
 void MapStore::Impl::migrate(std::int64_t version) {
@@ -124,11 +204,14 @@ MapStore::MapStore(const std::filesystem::path& path, MapOpen mode, MapWriteConf
       throw StoreError(impl_->where + ": the map has schema version " + std::to_string(version) +
                        "; open it once for writing to migrate it to version " + std::to_string(kMapSchemaVersion));
     }
+    impl_->check_schema();
     return;
   }
   impl_->exec("PRAGMA journal_mode=WAL", "switching to WAL");
-  impl_->exec("PRAGMA synchronous=NORMAL", "setting synchronous");  // a process crash loses nothing committed
+  impl_->exec(write.durability == Durability::kFull ? "PRAGMA synchronous=FULL" : "PRAGMA synchronous=NORMAL",
+              "setting synchronous");  // MapWriteConfig::durability says what each promises
   if (version < kMapSchemaVersion) impl_->migrate(version);
+  impl_->check_schema();
 }
 
 MapStore::~MapStore() = default;
@@ -148,14 +231,20 @@ void MapStore::set_meta(const std::string& key, const std::string& value) {
 std::optional<Geodetic> MapStore::anchor() const {
   const auto lat = meta("anchor_lat_deg"), lon = meta("anchor_lon_deg"), alt = meta("anchor_alt_m");
   if (!lat || !lon || !alt) return std::nullopt;
+  Geodetic g;
   try {
-    return Geodetic{std::stod(*lat), std::stod(*lon), std::stod(*alt)};
+    g = Geodetic{std::stod(*lat), std::stod(*lon), std::stod(*alt)};
   } catch (const std::exception&) {
     throw StoreError(impl_->where + ": the map's anchor does not parse");
   }
+  if (!on_earth(g)) {
+    throw StoreError(impl_->where + ": the map's anchor (" + *lat + ", " + *lon + ", " + *alt + ") is not on Earth");
+  }
+  return g;
 }
 
 void MapStore::set_anchor(const Geodetic& anchor) {
+  if (!on_earth(anchor)) throw StoreError(impl_->where + ": an anchor that is not on Earth is not stored");
   auto text = [](double v) {
     char buffer[64];
     std::snprintf(buffer, sizeof buffer, "%.17g", v);

@@ -129,7 +129,14 @@ struct VerifyReport {
 };
 
 // How a kWrite store writes (the settings of its writer; readers ignore them).
+// How far a commit reaches (SQLite's `synchronous`, in WAL mode). kNormal: a batch reported
+// durable survives a crash of the process (kill -9), but a power loss or an operating-system crash
+// may take the batches since the last checkpoint (the log is synced only then). kFull: every
+// commit is synced, so every batch reported durable survives a power loss too.
+enum class Durability : std::uint8_t { kNormal, kFull };
+
 struct MapWriteConfig {
+  Durability durability = Durability::kNormal;
   // Texture versions: a texture write replaces the node's latest version when that one began
   // less than `texture_version_period_ns` before; otherwise it starts a new version (≤ 1
   // version per node per period).

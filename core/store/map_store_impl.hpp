@@ -91,7 +91,7 @@ class Statement {
     if (rc == SQLITE_NOTADB) message = where_ + ": not a Terrascope map (not an SQLite database)";
     if (rc == SQLITE_CORRUPT) message = where_ + ": the map file is damaged (" + sqlite3_errmsg(db_) + ")";
     if (rc == SQLITE_FULL) message += " (the disk or the file size limit is full)";
-    if (rc == SQLITE_IOERR) message += " (the disk may be full, or failing)";
+    if (rc == SQLITE_IOERR) message += " (the disk may be full, a file-size limit reached, or the disk failing)";
     sqlite3_reset(stmt_);
     throw StoreError(message);
   }
@@ -131,7 +131,7 @@ struct MapStore::Impl {
       std::string message = where + ": " + what + " failed: " + (error ? error : sqlite3_errstr(rc));
       sqlite3_free(error);
       if (rc == SQLITE_FULL) message += " (the disk or the file size limit is full)";
-      if (rc == SQLITE_IOERR) message += " (the disk may be full, or failing)";
+      if (rc == SQLITE_IOERR) message += " (the disk may be full, a file-size limit reached, or the disk failing)";
       if (rc == SQLITE_NOTADB) message = where + ": not a Terrascope map (not an SQLite database)";
       if (rc == SQLITE_CORRUPT) message = where + ": the map file is damaged (" + what + ")";
       throw StoreError(message);
@@ -160,6 +160,7 @@ struct MapStore::Impl {
   void open(const std::filesystem::path& path);
   std::int64_t schema_version() const;
   void migrate(std::int64_t version);
+  void check_schema() const;  // StoreError when a table or column of the schema is missing
 
   // The steps of MapStore::write (map_store_write.cpp), each inside its transaction.
   void insert_batch(const StoreBatch& batch);        // the batch row

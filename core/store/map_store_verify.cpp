@@ -93,6 +93,26 @@ void check_ground_textured(const GroundByNode& ground_by_node, const NodeSet& te
   if (missing > 0) report.problems.push_back(std::to_string(missing) + " nodes with ground have no texture");
 }
 
+// What the rows mean, beyond their bytes: each check a query counting the rows that break it.
+struct MeaningCheck {
+  const char* query;
+  const char* problem;  // after the count
+};
+// A node index is in range when its voxel keys fit an int32 (node × 128 cells); a position within
+// 10,000 km of the anchor; an attitude a unit quaternion (±0.001).
+constexpr MeaningCheck kMeaningChecks[] = {
+    {"SELECT count(*) FROM batches WHERE px IS NOT NULL AND NOT (abs(px) < 1e7 AND abs(py) < 1e7 AND abs(pz) < 1e7"
+     " AND abs(qw * qw + qx * qx + qy * qy + qz * qz - 1) < 1e-3)",
+     " batches with a pose that is no pose (a position beyond 10,000 km or not a number, or no unit quaternion)"},
+    {"SELECT count(*) FROM voxel_blocks WHERE abs(node_x) > 16777216 OR abs(node_y) > 16777216",
+     " voxel blocks with a node index out of range"},
+    {"SELECT count(*) FROM textures WHERE abs(node_x) > 16777216 OR abs(node_y) > 16777216",
+     " textures with a node index out of range"},
+    {"SELECT count(*) FROM voxel_blocks WHERE count < 0 OR ground < 0 OR ground > count",
+     " voxel blocks whose voxel or ground count is impossible"},
+    {"SELECT count(*) FROM batches WHERE voxels < 0", " batches with a negative voxel count"},
+};
+
 }  // namespace
 
 MapInfo MapStore::info() const {
@@ -143,6 +163,15 @@ VerifyReport MapStore::verify() const {
   }
   if (!report.ok()) return report;  // the rest would read damaged pages
 
+  try {
+    static_cast<void>(anchor());  // StoreError when it does not parse or is not on Earth
+  } catch (const StoreError& e) {
+    report.problems.push_back(e.what());
+  }
+  for (const MeaningCheck& c : kMeaningChecks) {
+    Statement s = impl_->prepare(c.query);
+    if (s.step() && s.i64(0) > 0) report.problems.push_back(std::to_string(s.i64(0)) + c.problem);
+  }
   const GroundByNode ground_by_node = check_voxels(*this, report);
   {
     Statement s = impl_->prepare("SELECT node_x, node_y, valid_from_ns, codec, data FROM textures");

@@ -105,3 +105,17 @@ execute_process(COMMAND ${CLI} build ${OUT}/rec RESULT_VARIABLE rc OUTPUT_VARIAB
 if(rc EQUAL 0)
   message(FATAL_ERROR "build with neither --out nor --map succeeded")
 endif()
+
+# 5. A file-size limit (ulimit -f) that the map outgrows: an error naming the map and exit 1, not
+# death by SIGXFSZ with no word. First, that such a limit kills a program here at all (when this
+# test's own parent ignores SIGXFSZ, the case cannot be shown, and the test says so).
+execute_process(COMMAND bash -c "ulimit -f 1; exec head -c 8192 /dev/zero > '${OUT}/limit-probe'" RESULT_VARIABLE rc)
+if(rc STREQUAL "SIGXFSZ")
+  execute_process(COMMAND bash -c "ulimit -f 256; exec '${CLI}' build --sim 3 --map '${OUT}/limited.terrain' --texture off -q"
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 300)
+  if(NOT rc EQUAL 1 OR NOT err MATCHES "error: .*limited.terrain")
+    message(FATAL_ERROR "build --map under ulimit -f 256: rc '${rc}' (want 1 and an error naming the map)\n${err}")
+  endif()
+else()
+  message(STATUS "SIGXFSZ is ignored by this test's parent (rc ${rc}): the file-size limit case is not shown here")
+endif()

@@ -249,7 +249,9 @@ while IFS= read -r text || [[ -n $text ]]; do
     part=${command%% && *}
     [[ $part == "$command" ]] && command="" || command=${command#* && }
     read -ra words <<<"$part"
+    started=$SECONDS
     ((${#words[@]})) && smoke "$pending_line" "${words[@]}"
+    echo "  ($((SECONDS - started)) s)"
     commands=$((commands + 1))
   done
 done <"$readme"

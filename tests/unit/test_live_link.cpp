@@ -4,10 +4,13 @@
 // camera frames, recordings; then the RobotLink and the simulated robot on loopback sockets — the robot's
 // command gate refusing forged, replayed, stale and out-of-order commands, and its dead man.
 
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <cstdio>
 #include <thread>
 
@@ -270,18 +273,29 @@ TEST(LiveBatchAssembler, ImagesGoWithTheSweepTheyFallInAndLateOnesWithTheNext) {
   EXPECT_EQ(h.camera.received, 3U);
 }
 
-TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
-  sim::SimSource s(short_drive(1.5));
+// Records what the simulated robot sends over `seconds` into `folder` (made afresh), each
+// datagram received 2 ms after it was sent; `more` may add to the recording before it closes.
+// Returns the simulator's own batches.
+std::vector<SensorBatch> record_drive(const std::filesystem::path& folder, double seconds,
+                                      const std::function<void(LinkRecorder&, const std::vector<SensorBatch>&)>& more = {}) {
+  sim::SimSource s(short_drive(seconds));
   std::vector<SensorBatch> want;
   const std::vector<Sent> sent = what_the_robot_sends(s, want);
-  const std::filesystem::path folder = std::filesystem::temp_directory_path() / "terrascope_link_recording";
   std::filesystem::remove_all(folder);
   RobotProfile profile;
   profile.rig_imu = *s.rig();
-  {
-    LinkRecorder recorder(folder, profile);
-    for (const Sent& x : sent) recorder.datagram(x.kind == 0 ? profile.ports.lidar : profile.ports.nav, x.t + 2 * kMs, x.bytes);
-    CameraFrame f{.camera_index = 1, .sequence = 0, .stamp_ns = want[3].stamp_ns + 20 * kMs, .jpeg = {}};
+  LinkRecorder recorder(folder, profile);
+  for (const Sent& x : sent) recorder.datagram(x.kind == 0 ? profile.ports.lidar : profile.ports.nav, x.t + 2 * kMs, x.bytes);
+  if (more) more(recorder, want);
+  recorder.close();
+  EXPECT_EQ(recorder.datagrams(), sent.size());
+  return want;
+}
+
+TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / "terrascope_link_recording";
+  const std::vector<SensorBatch> want = record_drive(folder, 1.5, [](LinkRecorder& recorder, const std::vector<SensorBatch>& batches) {
+    CameraFrame f{.camera_index = 1, .sequence = 0, .stamp_ns = batches[3].stamp_ns + 20 * kMs, .jpeg = {}};
     std::vector<std::uint8_t> jpeg;
     cv::imencode(".jpg", cv::Mat(493, 659, CV_8UC3, cv::Scalar(0, 128, 255)), jpeg);
     for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
@@ -289,10 +303,8 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
     RobotStreamReader r;
     r.feed(bytes);
     recorder.frame(*r.next());
-    recorder.close();
-    EXPECT_EQ(recorder.datagrams(), sent.size());
     EXPECT_EQ(recorder.frames(), 1U);
-  }
+  });
   ASSERT_TRUE(is_link_recording(folder));
   LinkRecordingSource source(folder);
   // Every sweep, the last one too (the end of the recording completes it).
@@ -316,6 +328,23 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
   VelodynePcapSource capture(folder / "link.pcap");
   ASSERT_EQ(capture.size(), want.size() + 1);
   EXPECT_EQ(capture.stamp_ns(5), want[5].lidar.firings.front().stamp_ns);
+  std::filesystem::remove_all(folder);
+}
+
+// What the recording's capture reader warns of reaches the recording's diagnostics (so the
+// summary's warnings): here a record cut off at the end of link.pcap (a recorder killed while
+// writing). The batches before it all play.
+TEST(LinkRecording, TheCapturesWarningsReachTheRecordingsDiagnostics) {
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / "terrascope_link_recording_cut";
+  const std::vector<SensorBatch> want = record_drive(folder, 1.0);
+  {
+    std::ofstream pcap(folder / "link.pcap", std::ios::binary | std::ios::app);
+    const char part[10] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};  // 10 of a record header's 16 bytes
+    pcap.write(part, sizeof part);
+  }
+  const LinkRecordingSource source(folder);
+  EXPECT_EQ(source.size(), want.size());
+  EXPECT_EQ(source.diagnostics().count(WarningKind::kTruncated), 1U);
   std::filesystem::remove_all(folder);
 }
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -571,6 +572,152 @@ TEST(MapStore, AReadOnlyFileOpensForViewingAndRefusesWriting) {
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "child status " << WEXITSTATUS(status);
   }
   fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);
+}
+
+// A writer killed mid-drive leaves its newest batches in the write-ahead log. A viewer that may
+// not write beside the map (the user nobody in a child when the tests run as root; a folder
+// without write permission otherwise) sees every one of them through the -shm the writer left;
+// with the -shm gone as well it is refused naming the log, never shown without those batches.
+TEST(MapStore, AViewerThatMayNotWriteSeesEveryBatchAKilledWriterCommitted) {
+  const fs::path path = temp_map("killed.terrain");
+  const pid_t writer = ::fork();
+  ASSERT_GE(writer, 0);
+  if (writer == 0) {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    for (std::int64_t i = 0; i < 5; ++i) store.write(batch(i, 1.0 + static_cast<double>(i), 10 + 3 * static_cast<int>(i)));
+    ::_exit(0);  // killed: no close, no checkpoint
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(writer, &status, 0), writer);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  ASSERT_GT(fs::file_size(path.string() + "-wal"), 0U);
+  ASSERT_TRUE(fs::exists(path.string() + "-shm"));
+  const fs::path folder = path.parent_path();
+  const bool root = ::geteuid() == 0;
+  // The viewer's view, in a child: 0 when it saw all 5 batches (`expect_all`) or was refused
+  // naming the write-ahead log (otherwise).
+  auto view_as_viewer = [&](bool expect_all) {
+    const pid_t child = ::fork();
+    if (child == 0) {
+      if (root && (::setgid(65534) != 0 || ::setuid(65534) != 0)) ::_exit(10);
+      if (::access(folder.c_str(), W_OK) == 0) ::_exit(11);
+      try {
+        const MapStore view(path, MapOpen::kView);
+        ::_exit(expect_all && view.trajectory().size() == 5U && view.verify().ok() ? 0 : 12);
+      } catch (const StoreError& e) {
+        const bool named = std::string(e.what()).find("has a write-ahead log of") != std::string::npos;
+        ::_exit(!expect_all && named ? 0 : 13);
+      } catch (...) {
+        ::_exit(14);
+      }
+    }
+    int child_status = 0;
+    ::waitpid(child, &child_status, 0);
+    return WIFEXITED(child_status) ? WEXITSTATUS(child_status) : 99;
+  };
+  const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
+                         fs::perms::others_read | fs::perms::others_exec;
+  fs::permissions(folder, read_only);
+  EXPECT_EQ(view_as_viewer(true), 0) << "11: the folder is writable, 12: batches missing, 13/14: an error";
+  fs::permissions(folder, fs::perms::owner_all);
+  fs::remove(path.string() + "-shm");
+  fs::permissions(folder, read_only);
+  EXPECT_EQ(view_as_viewer(false), 0) << "12: it opened without the log's batches, 13: another error";
+  fs::permissions(folder, fs::perms::owner_all | read_only);
+}
+
+// A path with the characters an SQLite URI gives a meaning ("#", "?", "%") names that very file.
+TEST(MapStore, APathWithUriCharactersNamesThatFile) {
+  const fs::path path = temp_map("new#1?x=%41.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    store.write(batch(0, 1.0, 10));
+  }
+  EXPECT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path.parent_path() / "new"));
+  EXPECT_EQ(MapStore(path, MapOpen::kView).voxels({0, 0}).size(), 2U);
+}
+
+// A file of 0 bytes and an empty SQLite database are no maps (they said "schema version 0; open
+// it once for writing").
+TEST(MapStore, AnEmptyFileOrDatabaseIsNoMap) {
+  const fs::path empty = temp_map("empty.terrain");
+  std::ofstream(empty).close();
+  expect_store_error(empty, MapOpen::kView, "an empty file (0 bytes), not a map");
+  const fs::path database = temp_map("empty-db.terrain");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(database.c_str(), &db), SQLITE_OK);
+  sqlite3_exec(db, "PRAGMA page_size = 4096; VACUUM", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  ASSERT_GT(fs::file_size(database), 0U);
+  expect_store_error(database, MapOpen::kView, "an empty SQLite database, not a map");
+}
+
+// Runs SQL on a map file directly (what a damaged or forged file holds).
+void tamper(const fs::path& path, const char* sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* error = nullptr;
+  ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "") << ": " << sql;
+  sqlite3_close(db);
+}
+
+// `verify` checks what the rows mean as well as their bytes: an anchor that is not on Earth (NaN
+// reads as "nan"), a pose of 1e300 m, a node index of INT32_MAX, an impossible count; each named,
+// where before verify said ok.
+TEST(MapStore, VerifyFindsRowsThatMeanNothing) {
+  const fs::path path = temp_map("meaning.terrain");
+  {
+    MapStore store(path, MapOpen::kWrite);
+    store.begin_session("unit test");
+    StoreBatch b = batch(0, 1.0, 10);
+    b.anchor = Geodetic{49.0, 8.4, 114.0};
+    store.write(b);
+    store.write(batch(1, 2.0, 20));
+    EXPECT_THROW(store.set_anchor(Geodetic{std::nan(""), 8.4, 114.0}), StoreError);
+  }
+  ASSERT_TRUE(MapStore(path, MapOpen::kView).verify().ok());
+  tamper(path,
+         "UPDATE meta SET value = 'nan' WHERE key = 'anchor_lat_deg';"
+         "UPDATE batches SET px = 1e300 WHERE idx = 1;"
+         "INSERT INTO voxel_blocks SELECT 2147483647, node_y, batch + 10, first_ns, count, ground, data FROM voxel_blocks"
+         " WHERE node_x = 1 AND batch = 0;"
+         "UPDATE voxel_blocks SET ground = count + 1 WHERE node_x = 0 AND batch = 1;");
+  const VerifyReport r = MapStore(path, MapOpen::kView).verify();
+  const std::vector<std::string> want{"the map's anchor (nan, 8.4", "1 batches with a pose that is no pose",
+                                      "1 voxel blocks with a node index out of range",
+                                      "1 voxel blocks whose voxel or ground count is impossible"};
+  for (const std::string& words : want) {
+    bool found = false;
+    for (const std::string& p : r.problems) found = found || p.find(words) != std::string::npos;
+    EXPECT_TRUE(found) << "no problem says '" << words << "'";
+  }
+  try {  // anchor() itself refuses it (info and continuing the map ask it)
+    static_cast<void>(MapStore(path, MapOpen::kView).anchor());
+    ADD_FAILURE() << "a NaN anchor was taken";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not on Earth"), std::string::npos) << e.what();
+  }
+}
+
+// A map missing a table or column of its schema is refused on opening, for writing as well as
+// viewing (a dropped textures table was continued by build --map --texture off).
+TEST(MapStore, AMapMissingATableOrColumnIsRefused) {
+  for (const char* sql : {"DROP TABLE textures", "ALTER TABLE batches DROP COLUMN last_voxel_ns"}) {
+    const fs::path path = temp_map("schema.terrain");
+    {
+      MapStore store(path, MapOpen::kWrite);
+      store.begin_session("unit test");
+      store.write(batch(0, 1.0, 10));
+    }
+    tamper(path, sql);
+    const std::string words = std::string(sql).starts_with("DROP") ? "lacks its table 'textures'"
+                                                                    : "table 'batches' lacks its column 'last_voxel_ns'";
+    expect_store_error(path, MapOpen::kView, words);
+    expect_store_error(path, MapOpen::kWrite, words);
+  }
 }
 
 TEST(MapStore, AFullDiskFailsTheBatchAndKeepsEveryCommittedOne) {
