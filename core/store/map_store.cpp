@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/store/map_store_impl.hpp"
@@ -43,21 +44,6 @@ const std::array<const char*, kMapSchemaVersion> kMigrations = {
     // their batch numbers; this time still cuts the merged block exactly at a batch.
     "ALTER TABLE batches ADD COLUMN last_voxel_ns INTEGER;"
 };
-
-// The tables and columns of the current schema (kMigrations run to the end): a map that lacks
-// any of them is refused, whatever its version says.
-struct TableColumns {
-  const char* table;
-  std::array<const char*, 12> columns;  // nullptr-terminated
-};
-constexpr std::array<TableColumns, 6> kSchema{{
-    {"meta", {"key", "value"}},
-    {"sessions", {"id", "started_unix", "source"}},
-    {"batches", {"idx", "session", "stamp_ns", "voxels", "px", "py", "pz", "qw", "qx", "qy", "qz", "last_voxel_ns"}},
-    {"voxel_blocks", {"node_x", "node_y", "batch", "first_ns", "count", "ground", "data"}},
-    {"node_colors", {"node_x", "node_y", "created_ns", "batch", "data"}},
-    {"textures", {"node_x", "node_y", "valid_from_ns", "stamp_ns", "revision", "codec", "data"}},
-}};
 
 // `path` as the path of an SQLite "file:" URI: every byte but letters, digits and "-._~/"
 // percent-encoded, so that a "#", "?" or "%" in a file name stays part of the name.
@@ -105,7 +91,6 @@ void MapStore::Impl::open(const std::filesystem::path& path) {
 
   int flags = SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX;
   std::string uri = "file:" + uri_path(path);
-  bool immutable = false;
   if (mode == MapOpen::kWrite) {
     flags |= SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
     if (exists && ::access(path.c_str(), W_OK) != 0) {
@@ -119,8 +104,7 @@ void MapStore::Impl::open(const std::filesystem::path& path) {
     // map it cannot read that way is refused below rather than shown without its newest batches.
     const bool writable = ::access(path.c_str(), W_OK) == 0 &&
                           ::access(path.parent_path().empty() ? "." : path.parent_path().c_str(), W_OK) == 0;
-    immutable = mode == MapOpen::kView && !writable && wal_bytes == 0;
-    uri += immutable ? "?immutable=1" : "?mode=ro";
+    uri += mode == MapOpen::kView && !writable && wal_bytes == 0 ? "?immutable=1" : "?mode=ro";
   }
   const int rc = sqlite3_open_v2(uri.c_str(), &db, flags, nullptr);
   if (rc != SQLITE_OK) {
@@ -159,17 +143,47 @@ std::int64_t MapStore::Impl::schema_version() const {
   return version;
 }
 
+namespace {
+
+// The tables and columns of the current schema, derived once by running every migration on an
+// empty in-memory database (so kMigrations stays their one source): table → column names.
+const std::vector<std::pair<std::string, std::vector<std::string>>>& current_schema() {
+  static const auto schema = [] {
+    std::vector<std::pair<std::string, std::vector<std::string>>> out;
+    sqlite3* mem = nullptr;
+    sqlite3_open(":memory:", &mem);
+    for (const char* step : kMigrations) sqlite3_exec(mem, step, nullptr, nullptr, nullptr);
+    sqlite3_stmt* tables = nullptr;
+    sqlite3_prepare_v2(mem, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name", -1, &tables, nullptr);
+    while (sqlite3_step(tables) == SQLITE_ROW) {
+      out.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(tables, 0)), std::vector<std::string>{});
+    }
+    sqlite3_finalize(tables);
+    for (auto& [table, columns] : out) {
+      sqlite3_stmt* s = nullptr;
+      sqlite3_prepare_v2(mem, "SELECT name FROM pragma_table_info(?)", -1, &s, nullptr);
+      sqlite3_bind_text(s, 1, table.c_str(), -1, SQLITE_TRANSIENT);
+      while (sqlite3_step(s) == SQLITE_ROW) columns.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)));
+      sqlite3_finalize(s);
+    }
+    sqlite3_close(mem);
+    return out;
+  }();
+  return schema;
+}
+
+}  // namespace
+
 void MapStore::Impl::check_schema() const {
-  for (const TableColumns& t : kSchema) {
+  for (const auto& [table, columns] : current_schema()) {
     Statement s = prepare("SELECT name FROM pragma_table_info(?)");
-    s.bind(1, std::string(t.table));
+    s.bind(1, table);
     std::vector<std::string> have;
     while (s.step()) have.push_back(s.text(0));
-    if (have.empty()) throw StoreError(where + ": the map lacks its table '" + t.table + "' (damaged, or not written by Terrascope)");
-    for (const char* column : t.columns) {
-      if (column == nullptr) break;
+    if (have.empty()) throw StoreError(where + ": the map lacks its table '" + table + "' (damaged, or not written by Terrascope)");
+    for (const std::string& column : columns) {
       if (std::find(have.begin(), have.end(), column) == have.end()) {
-        throw StoreError(where + ": the map's table '" + t.table + "' lacks its column '" + column + "'");
+        throw StoreError(where + ": the map's table '" + table + "' lacks its column '" + column + "'");
       }
     }
   }
