@@ -15,6 +15,7 @@ add_executable(terrascope_core_tests
   unit/test_playback_pacer.cpp
   unit/test_drive_command.cpp
   unit/test_link_messages.cpp
+  unit/test_camera_jpeg.cpp
   unit/test_live_link.cpp
   unit/test_text_formats.cpp
   unit/test_kitti_bad_input.cpp

@@ -5,6 +5,7 @@ terrascope_add_part(link
     drive_command.cpp
     link_faults.cpp
     link_health.cpp
+    camera_jpeg.cpp
     link_recording.cpp
     live_batch_assembler.cpp
     live_source.cpp

@@ -3,7 +3,7 @@
 #include <deque>
 #include <limits>
 
-#include <opencv2/imgcodecs.hpp>
+#include "core/link/camera_jpeg.hpp"
 
 #include "core/logs/pcap_reader.hpp"
 
@@ -98,12 +98,12 @@ std::size_t LinkRecorder::frames() const {
 
 // One pass over a recording: datagrams and camera frames merged in time order into the assembler.
 struct LinkRecordingSource::Replay {
-  Replay(const std::filesystem::path& folder, const RobotProfile& profile, std::shared_ptr<const RigCalibration> rig,
+  Replay(const std::filesystem::path& folder, const RobotProfile& profile, std::shared_ptr<const RigCalibration> calibration,
          bool decode_images)
       : pcap(folder / kPcap, PcapReaderConfig{.ports = {profile.ports.lidar, profile.ports.position, profile.ports.nav}}),
-        stream_path((folder / kStream).string()), ports(profile.ports), decode(decode_images) {
+        stream_path((folder / kStream).string()), ports(profile.ports), decode(decode_images), rig(std::move(calibration)) {
     stream.open(folder / kStream, std::ios::binary);  // absent: a recording without cameras
-    assembler.set_rig(std::move(rig));
+    assembler.set_rig(rig);
   }
 
   std::optional<CameraFrame> next_camera() {
@@ -147,9 +147,9 @@ struct LinkRecordingSource::Replay {
       const bool camera_first = camera && (!datagram_loaded || camera->stamp_ns <= datagram_ns);
       if (camera_first) {
         CameraImage image{.camera_index = camera->camera_index, .stamp_ns = camera->stamp_ns, .bgr = {}};
-        if (decode) {
-          const cv::Mat raw(1, static_cast<int>(camera->jpeg.size()), CV_8UC1, camera->jpeg.data());
-          image.bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+        if (decode && camera->camera_index < static_cast<int>(rig->cameras.size())) {
+          image.bgr = decode_camera_jpeg(camera->jpeg, rig->cameras[static_cast<std::size_t>(camera->camera_index)],
+                                         images, stream_path);
         }
         if (decode && image.bgr.empty()) {
           assembler.on_malformed_frame(std::max(now, camera->stamp_ns));
@@ -180,9 +180,11 @@ struct LinkRecordingSource::Replay {
   std::string stream_path;
   LinkPorts ports;
   bool decode;
+  std::shared_ptr<const RigCalibration> rig;
   RobotStreamReader reader;
   LiveBatchAssembler assembler;
   Diagnostics diagnostics;
+  Diagnostics images;  // frames that did not decode (decoding passes only), since the last batch
   std::deque<SensorBatch> ready;
   std::vector<std::byte> datagram;
   std::int64_t datagram_ns = 0;
@@ -220,6 +222,11 @@ SensorBatch LinkRecordingSource::read(std::size_t i) {
     std::optional<SensorBatch> b = replay_->next();
     if (!b) throw IoError(folder_.string() + ": batch " + std::to_string(i) + " is no longer where the index put it");
     if (b->stamp_ns < stamps_[next_]) continue;  // out of time order: not in the index
+    if (next_ == played_) {
+      diagnostics_.merge(replay_->images);
+      ++played_;
+    }
+    replay_->images = {};
     if (next_++ == i) {
       b->index = i;
       return std::move(*b);

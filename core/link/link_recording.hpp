@@ -70,6 +70,8 @@ class LinkRecordingSource final : public BatchSource {
   std::int64_t stamp_ns(std::size_t i) const override { return stamps_.at(i); }
   SensorBatch read(std::size_t i) override;  // in order it goes on; backwards it replays from the start
   std::shared_ptr<const RigCalibration> rig() const override { return rig_; }
+  // The index's warnings (stream, capture, assembler), and those of the camera frames that did
+  // not decode, from the batches read so far (each counted once, however often it is read).
   const Diagnostics& diagnostics() const override { return diagnostics_; }
   const RobotProfile& profile() const { return profile_; }
 
@@ -82,6 +84,7 @@ class LinkRecordingSource final : public BatchSource {
   Diagnostics diagnostics_;
   std::unique_ptr<Replay> replay_;
   std::size_t next_ = 0;
+  std::size_t played_ = 0;  // batches read the first time: their image warnings are counted once
 };
 
 }  // namespace terrascope

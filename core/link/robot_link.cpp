@@ -1,6 +1,6 @@
 #include "core/link/robot_link.hpp"
 
-#include <opencv2/imgcodecs.hpp>
+#include "core/link/camera_jpeg.hpp"
 
 #include "core/link/robot_stream.hpp"
 #include "core/link/tcp_socket.hpp"
@@ -165,8 +165,16 @@ void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, c
     c.image.camera_index = f->camera_index;
     c.image.stamp_ns = f->stamp_ns;
     c.sequence = f->sequence;
-    const cv::Mat raw(1, static_cast<int>(f->jpeg.size()), CV_8UC1, f->jpeg.data());
-    c.image.bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+    std::shared_ptr<const RigCalibration> rig;
+    {
+      const std::lock_guard lock(mutex_);
+      rig = rig_;
+    }
+    // Before the profile, or for a camera it does not have, there is no size to check against.
+    if (rig && f->camera_index < static_cast<int>(rig->cameras.size())) {
+      c.image.bgr = decode_camera_jpeg(f->jpeg, rig->cameras[static_cast<std::size_t>(f->camera_index)], ignored,
+                                       robot.text());
+    }
   }
   c.malformed = !f || c.image.bgr.empty();
   {

@@ -158,8 +158,12 @@ RobotProfile parse_robot_profile(std::string_view text, const std::string& origi
       CameraCalibration cam;
       cam.name = read.text(c, "name", path);
       const double w = read.number(c, "width_px", path), h = read.number(c, "height_px", path);
-      if (w < 1 || h < 1 || w > 100000 || h > 100000 || w != std::floor(w) || h != std::floor(h)) {
-        read.fail(&c, path + "width_px", "the image size is not a positive whole number of pixels");
+      if (w < 1 || h < 1 || w > 65535 || h > 65535 || w != std::floor(w) || h != std::floor(h)) {
+        read.fail(&c, path + "width_px", "the image size is not a positive whole number of pixels (at most 65535 a side)");
+      }
+      if (w * h > kMaxCameraPixels) {
+        read.fail(&c, path + "width_px", "the image has more than " + std::to_string(kMaxCameraPixels) +
+                                             " pixels (8192 × 8192): no camera the link carries is that large");
       }
       cam.width_px = static_cast<int>(w);
       cam.height_px = static_cast<int>(h);

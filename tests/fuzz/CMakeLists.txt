@@ -5,7 +5,7 @@
 set(TERRASCOPE_FUZZ_MUTATIONS 20000 CACHE STRING "Mutated inputs per fuzz target in the test suite")
 set(TERRASCOPE_FUZZ_LONG_MUTATIONS 2000000 CACHE STRING "Mutated inputs per fuzz target in the long runs (label long)")
 foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap nav_datagram robot_stream drive_command
-               store_blob map_file)
+               store_blob map_file camera_image link_recording)
   if(TERRASCOPE_BUILD_FUZZERS)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     # The core libraries are instrumented by the fuzz preset's flags (coverage and both
@@ -31,10 +31,13 @@ foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap
       COMMAND fuzz_${target} -max_total_time=10 -rss_limit_mb=4096 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
   else()
     # A whole map file per input (written, opened, verified) and a 1 MiB texture per blob cost
-    # ~100 times a packet under the sanitizers (3 ms an input): a tenth of the mutations.
+    # ~100 times a packet under the sanitizers (3 ms an input): a tenth of the mutations; a
+    # link recording (two files written, indexed, played; 9 ms) a twentieth.
     set(mutations ${TERRASCOPE_FUZZ_MUTATIONS})
     if(target STREQUAL "map_file" OR target STREQUAL "store_blob")
       math(EXPR mutations "${TERRASCOPE_FUZZ_MUTATIONS} / 10")
+    elseif(target STREQUAL "link_recording")
+      math(EXPR mutations "${TERRASCOPE_FUZZ_MUTATIONS} / 20")
     endif()
     add_test(NAME fuzz.${target}.corpus
       COMMAND fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} --mutations ${mutations})
@@ -62,3 +65,9 @@ terrascope_set_warnings(make_velodyne_seeds)
 add_executable(make_store_seeds make_store_seeds.cpp)
 target_link_libraries(make_store_seeds PRIVATE terrascope_core)
 terrascope_set_warnings(make_store_seeds)
+
+# Writes the seed corpora of fuzz_camera_image and fuzz_link_recording (OpenCV's encoder, the
+# simulator, our LinkRecorder); run by hand after a format change: make_link_seeds tests/fuzz/corpus
+add_executable(make_link_seeds make_link_seeds.cpp)
+target_link_libraries(make_link_seeds PRIVATE terrascope_core terrascope_sim opencv_imgcodecs)
+terrascope_set_warnings(make_link_seeds)

@@ -299,11 +299,16 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
     std::vector<std::uint8_t> jpeg;
     cv::imencode(".jpg", cv::Mat(493, 659, CV_8UC3, cv::Scalar(0, 128, 255)), jpeg);
     for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
-    const auto bytes = encode_camera_frame(f);
     RobotStreamReader r;
-    r.feed(bytes);
+    r.feed(encode_camera_frame(f));
     recorder.frame(*r.next());
-    EXPECT_EQ(recorder.frames(), 1U);
+    // A frame of another size than the profile's camera: not decoded, and said so once.
+    CameraFrame wrong{.camera_index = 0, .sequence = 0, .stamp_ns = batches[4].stamp_ns + 20 * kMs, .jpeg = {}};
+    cv::imencode(".jpg", cv::Mat(240, 320, CV_8UC3, cv::Scalar(0, 128, 255)), jpeg);
+    for (auto b : jpeg) wrong.jpeg.push_back(static_cast<std::byte>(b));
+    r.feed(encode_camera_frame(wrong));
+    recorder.frame(*r.next());
+    EXPECT_EQ(recorder.frames(), 2U);
   });
   ASSERT_TRUE(is_link_recording(folder));
   LinkRecordingSource source(folder);
@@ -321,7 +326,12 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
       EXPECT_EQ(b.images[0].bgr.cols, 659);
     }
   }
+  ASSERT_EQ(source.diagnostics().count(WarningKind::kBadRecord), 1U);
+  EXPECT_NE(source.diagnostics().messages().back().find("not decoded: it is 320 × 240 px"), std::string::npos)
+      << source.diagnostics().messages().back();
   EXPECT_EQ(source.read(2).stamp_ns, want[2].stamp_ns);  // backwards: replayed from the start
+  for (std::size_t i = 3; i < want.size(); ++i) (void)source.read(i);
+  EXPECT_EQ(source.diagnostics().count(WarningKind::kBadRecord), 1U);  // read twice, counted once
   // The LiDAR part is a capture like any other. A capture's reader keeps its tail as a sweep
   // too: here the first packet of the rotation after the last (the simulator's last batch
   // brought it along).
@@ -377,6 +387,11 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
   RobotProfile profile;
   profile.name = "fake";
   profile.rig_imu.T_imu_lidar.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
+  CameraCalibration camera;  // the frames' size: a frame of another size, or of a camera the
+  camera.name = "front";     // profile lacks, would be rejected
+  camera.width_px = camera.height_px = 8;
+  camera.K(0, 0) = camera.K(1, 1) = 10.0;
+  profile.rig_imu.cameras.push_back(camera);
   for (int connection = 0; connection < 2; ++connection) {
     std::unique_ptr<TcpConnection> c = robot.accept(std::chrono::seconds(5));
     ASSERT_TRUE(c) << "the link did not connect (" << connection << ")";

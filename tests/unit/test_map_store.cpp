@@ -23,6 +23,7 @@
 #include "core/store/map_store.hpp"
 #include "core/store/store_codec.hpp"
 #include "core/store/terrain_at_time.hpp"
+#include "tests/support/memory_cap.hpp"
 
 namespace terrascope {
 namespace {
@@ -128,31 +129,6 @@ std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
     for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320U & (0U - (c & 1U)));
   }
   return c ^ 0xFFFFFFFFU;
-}
-
-// Runs `f` in a child whose address space is capped at 512 MB more than now; returns the
-// child's exit code (f's), or 99 when it died of something (an allocation beyond the cap
-// throws std::bad_alloc: exit 98; any other exception: 96).
-int with_memory_cap(const std::function<int()>& f) {
-  const pid_t child = ::fork();
-  if (child == 0) {
-    std::ifstream statm("/proc/self/statm");
-    std::uint64_t pages = 0;
-    statm >> pages;
-    const rlim_t cap = pages * static_cast<rlim_t>(::sysconf(_SC_PAGESIZE)) + (rlim_t{512} << 20);
-    const rlimit limit{cap, cap};
-    if (::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(97);
-    try {
-      ::_exit(f());
-    } catch (const std::bad_alloc&) {
-      ::_exit(98);
-    } catch (...) {  // nothing may leave the child (it would go on running the tests)
-      ::_exit(96);
-    }
-  }
-  int status = 0;
-  ::waitpid(child, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 99;
 }
 
 // A 45-byte voxel blob whose frame claims 4 GiB is refused from its header, with the memory it
