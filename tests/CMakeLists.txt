@@ -185,6 +185,10 @@ add_test(NAME long.soak
           ${PROJECT_SOURCE_DIR}/scripts/soak.sh 1800 ${CMAKE_CURRENT_BINARY_DIR}/long_soak)
 set_tests_properties(long.soak PROPERTIES LABELS long TIMEOUT 5400)
 
+# ThreadSanitizer over the pipeline, the link and the playback session (builds build/tsan).
+add_test(NAME long.tsan COMMAND ${PROJECT_SOURCE_DIR}/scripts/tsan_run.sh)
+set_tests_properties(long.tsan PROPERTIES LABELS long TIMEOUT 7200)
+
 # The Debian package (cpack, dpkg-deb).
 if(TERRASCOPE_BUILD_UI)
   add_test(NAME package.deb

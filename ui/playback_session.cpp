@@ -129,6 +129,16 @@ void PlaybackSession::announce() {
   }
 }
 
+SessionInfo PlaybackSession::info() const {
+  const std::lock_guard lock(info_mutex_);
+  return info_;
+}
+
+void PlaybackSession::publish(const SessionInfo& info) {
+  const std::lock_guard lock(info_mutex_);
+  info_ = info;
+}
+
 void PlaybackSession::run_pipeline() {
   try {
     double reported = -1.0;
@@ -139,24 +149,26 @@ void PlaybackSession::run_pipeline() {
     });
     source_raw_.store(source_.get());
     if (quitting_live_.load()) source_->interrupt();
-    info_.name = QString::fromStdString(source_->name());
-    info_.live = options_.live;
-    info_.batches = source_->size();
-    if (info_.batches == 0 && !info_.live) throw Error(source_->name() + ": the log has no batches");
-    if (!info_.live) {
-      info_.begin_ns = source_->stamp_ns(0);
-      info_.end_ns = source_->stamp_ns(info_.batches - 1);
+    SessionInfo info;  // this thread's; published for the window
+    info.name = QString::fromStdString(source_->name());
+    info.live = options_.live;
+    info.batches = source_->size();
+    if (info.batches == 0 && !info.live) throw Error(source_->name() + ": the log has no batches");
+    if (!info.live) {
+      info.begin_ns = source_->stamp_ns(0);
+      info.end_ns = source_->stamp_ns(info.batches - 1);
     }
-    info_.rig = source_->rig();
-    info_.has_images = info_.rig && !info_.rig->cameras.empty();
-    if (!info_.live) QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
+    info.rig = source_->rig();
+    info.has_images = info.rig && !info.rig->cameras.empty();
+    publish(info);
+    if (!info.live) QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
 
     PipelineConfig config;
     config.deltas = true;
-    config.mode = info_.live ? SourceMode::kLive : SourceMode::kLog;
+    config.mode = info.live ? SourceMode::kLive : SourceMode::kLog;
     const bool painting = options_.texture != gpu::TextureBackend::kOff;
-    config.terrain.color = painting || info_.has_images;
-    if (painting && info_.has_images) {
+    config.terrain.color = painting || info.has_images;
+    if (painting && info.has_images) {
       config.make_painter = gpu::texture_painter_factory(
           options_.texture, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
     }
@@ -168,14 +180,15 @@ void PlaybackSession::run_pipeline() {
     pipeline_ = std::make_unique<TerrainPipeline>(*source_, config);
     if (options_.autoplay) pacer_.play();
 
-    const PipelineTotals totals = pipeline_->run([this](const BatchReport& r) {
-      if (info_.live) {
+    const PipelineTotals totals = pipeline_->run([this, &info](const BatchReport& r) {
+      if (info.live) {
         if (quitting_live_.load()) {
           pipeline_->stop();
           return;
         }
         if (processed_ns_.load() == INT64_MIN) {  // the first batch: now the session has a start
-          info_.begin_ns = info_.end_ns = r.stamp_ns;
+          info.begin_ns = info.end_ns = r.stamp_ns;
+          publish(info);
           QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
         }
       } else if (!pacer_.wait_until_due(r.stamp_ns)) {
@@ -187,7 +200,7 @@ void PlaybackSession::run_pipeline() {
       processed_ns_.store(r.stamp_ns);
       {
         std::unique_lock lock(mutex_);
-        if (info_.live && live_.size() >= kMaxStagedUpdates && live_.back().report.delta && r.delta) {
+        if (info.live && live_.size() >= kMaxStagedUpdates && live_.back().report.delta && r.delta) {
           // A robot does not wait for the view: fold this batch into the newest staged one.
           LiveUpdate& last = live_.back();
           BatchReport earlier = last.report;
@@ -204,9 +217,9 @@ void PlaybackSession::run_pipeline() {
         }
       }
       const std::int64_t target = seek_target_ns_.load();
-      if (target > INT64_MIN && info_.end_ns > info_.begin_ns) {
-        const double f = static_cast<double>(r.stamp_ns - info_.begin_ns) /
-                         static_cast<double>(std::max<std::int64_t>(1, target - info_.begin_ns));
+      if (target > INT64_MIN && info.end_ns > info.begin_ns) {
+        const double f = static_cast<double>(r.stamp_ns - info.begin_ns) /
+                         static_cast<double>(std::max<std::int64_t>(1, target - info.begin_ns));
         QMetaObject::invokeMethod(this, [this, f] { emit progress(std::min(1.0, f)); }, Qt::QueuedConnection);
         if (r.stamp_ns >= target) seek_target_ns_.store(INT64_MIN);
       }
@@ -238,18 +251,20 @@ void PlaybackSession::run_queries() {
       store = std::make_unique<MapStore>(map_path_, MapOpen::kView);
       const std::vector<BatchPose> trajectory = store->trajectory();
       if (trajectory.empty()) throw Error(map_path_.string() + ": the map has no batches");
-      info_.name = QString::fromStdString(map_path_.filename().string());
-      info_.view_only = true;
-      info_.has_images = false;
-      info_.batches = trajectory.size();
-      info_.begin_ns = trajectory.front().stamp_ns;
-      info_.end_ns = trajectory.back().stamp_ns;
-      processed_ns_.store(info_.end_ns);
+      SessionInfo info;
+      info.name = QString::fromStdString(map_path_.filename().string());
+      info.view_only = true;
+      info.has_images = false;
+      info.batches = trajectory.size();
+      info.begin_ns = trajectory.front().stamp_ns;
+      info.end_ns = trajectory.back().stamp_ns;
+      publish(info);
+      processed_ns_.store(info.end_ns);
       finished_.store(true);
       QMetaObject::invokeMethod(this, [this] { emit opened(); }, Qt::QueuedConnection);
       {
         const std::lock_guard lock(mutex_);
-        if (!query_at_) query_at_ = info_.end_ns;  // open on the whole map
+        if (!query_at_) query_at_ = info.end_ns;  // open on the whole map
       }
     }
   } catch (const std::exception& e) {

@@ -103,7 +103,9 @@ class PlaybackSession : public QObject {
   bool playing() const { return pacer_.playing(); }
   double speed() const { return pacer_.speed(); }
   std::optional<PlaybackPace> pace() const { return pacer_.pace(); }  // while playing a log
-  const SessionInfo& info() const { return info_; }
+  // A copy: the pipeline (or query) thread publishes it when the log opens and, live, at the
+  // first batch, while the window's timers read it.
+  SessionInfo info() const;
   std::int64_t processed_ns() const { return processed_ns_.load(); }  // the newest batch shown live
   bool viewing_past() const { return viewing_past_; }
   bool finished() const { return finished_.load(); }
@@ -126,11 +128,13 @@ class PlaybackSession : public QObject {
   void run_queries();
   PastView query(MapStore& store, BatchSource* second, std::int64_t at_ns);
   void announce();
+  void publish(const SessionInfo& info);
 
   SourceFactory open_source_, open_second_;
   std::filesystem::path map_path_;
   SessionOptions options_;
   bool view_only_ = false;
+  mutable std::mutex info_mutex_;  // guards info_
   SessionInfo info_;
   PlaybackPacer pacer_;
   std::unique_ptr<BatchSource> source_;

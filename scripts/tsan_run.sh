@@ -1,0 +1,34 @@
+#!/bin/bash
+# ThreadSanitizer over the threaded parts: the terrain pipeline (its stages and the terrain
+# store's writer), the robot link (sockets, stream, assembler threads), the simulated robot,
+# the bounded queues, and the playback session under the application's window (GUI tests under
+# Xvfb). Builds the tsan preset (build/tsan) and runs those tests with every race fatal.
+# Outside CI (ctest --preset long runs it as long.tsan); numbers in docs/measurements.md.
+#   scripts/tsan_run.sh            all of it
+#   TSAN_GUI=0 scripts/tsan_run.sh without the GUI tests
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+jobs=${TSAN_JOBS:-$(nproc)}
+cmake --preset tsan > build-tsan-configure.log 2>&1 || { cat build-tsan-configure.log; exit 1; }
+rm -f build-tsan-configure.log
+targets=(terrascope_core_tests)
+[ "${TSAN_GUI:-1}" = 1 ] && targets+=(terrascope_gui_tests)
+cmake --build --preset tsan -j "$jobs" --target "${targets[@]}"
+
+# Debian's Qt, Mesa and their dependencies are not instrumented: the suppressions name only
+# their libraries (tests/tsan.supp). Anything in our code stops the run with its report.
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=4 suppressions=$root/tests/tsan.supp ${TSAN_OPTIONS:-}"
+core_filter='TerrainPipeline.*:TerrainPaging.*:CrashSafety.*:RobotLink.*:SimRobot.*:LiveBatchAssembler.*:LinkRecording.*'
+core_filter+=':UdpSocket.*:BoundedQueue.*:PlaybackPacer.*:MapStore.*:TerrainAtTime.*'
+start=$(date +%s)
+build/tsan/tests/terrascope_core_tests --gtest_filter="$core_filter" --gtest_brief=1
+echo "tsan: core tests clean in $(( $(date +%s) - start )) s"
+if [ "${TSAN_GUI:-1}" = 1 ]; then
+  start=$(date +%s)
+  mkdir -p build/tsan/tests/gui_out/xdg
+  # Skipped tests (no ../shared data) say so in gtest's own output.
+  XDG_RUNTIME_DIR=$root/build/tsan/tests/gui_out/xdg QT_QPA_PLATFORM=xcb \
+    xvfb-run -a -s "-screen 0 1280x800x24" build/tsan/tests/terrascope_gui_tests --gtest_brief=1
+  echo "tsan: GUI tests clean in $(( $(date +%s) - start )) s"
+fi
