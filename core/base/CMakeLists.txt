@@ -3,6 +3,7 @@ terrascope_add_part(base
   SOURCES
     allocator_tuning.cpp
     error.cpp
+    image_header.cpp
     output_paths.cpp
     process_memory.cpp
     text_parse.cpp

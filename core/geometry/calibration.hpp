@@ -10,6 +10,11 @@
 
 namespace terrascope {
 
+// The largest camera image a calibration may give (8192 × 8192 pixels): images are decoded only
+// at their camera's size (core/sensors/camera_image_decode.hpp), so this bounds what one image
+// can allocate (192 MiB of BGR).
+inline constexpr long kMaxCameraPixels = 8192L * 8192L;
+
 // A rectified pinhole camera: pixel = K · (T_cam_lidar · p_lidar), u = X/Z, v = Y/Z.
 struct CameraCalibration {
   std::string name;  // e.g. "image_02"

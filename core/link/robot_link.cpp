@@ -148,19 +148,19 @@ void RobotLink::take_profile(const StreamFrame& frame, const Endpoint& robot) {
 }
 
 void RobotLink::take_status(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot) {
-  Diagnostics ignored;
-  if (const auto status = decode_robot_status(frame.payload, ignored, robot.text())) {
-    const std::lock_guard lock(mutex_);
-    status_ = {*status, receive_ns};
-  }
+  Diagnostics diag;
+  const auto status = decode_robot_status(frame.payload, diag, robot.text());
+  const std::lock_guard lock(mutex_);
+  if (status) status_ = {*status, receive_ns};
+  stream_diagnostics_.merge(diag);
 }
 
 void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot) {
   Camera c;
   c.receive_ns = receive_ns;
   c.bytes = frame.payload.size();
-  Diagnostics ignored;
-  std::optional<CameraFrame> f = decode_camera_frame(frame.payload, ignored, robot.text());
+  Diagnostics diag;
+  std::optional<CameraFrame> f = decode_camera_frame(frame.payload, diag, robot.text());
   if (f) {
     c.image.camera_index = f->camera_index;
     c.image.stamp_ns = f->stamp_ns;
@@ -172,13 +172,14 @@ void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, c
     }
     // Before the profile, or for a camera it does not have, there is no size to check against.
     if (rig && f->camera_index < static_cast<int>(rig->cameras.size())) {
-      c.image.bgr = decode_camera_jpeg(f->jpeg, rig->cameras[static_cast<std::size_t>(f->camera_index)], ignored,
+      c.image.bgr = decode_camera_jpeg(f->jpeg, rig->cameras[static_cast<std::size_t>(f->camera_index)], diag,
                                        robot.text());
     }
   }
   c.malformed = !f || c.image.bgr.empty();
   {
     const std::lock_guard lock(mutex_);
+    stream_diagnostics_.merge(diag);
     cameras_.push_back(std::move(c));
     while (cameras_.size() > 64) cameras_.pop_front();  // the assembler is far behind
   }
@@ -279,8 +280,14 @@ std::shared_ptr<const RigCalibration> RobotLink::rig() const {
 }
 
 Diagnostics RobotLink::diagnostics() const {
-  const std::lock_guard lock(assembler_mutex_);
-  return assembler_.diagnostics();
+  Diagnostics d;
+  {
+    const std::lock_guard lock(assembler_mutex_);
+    d = assembler_.diagnostics();
+  }
+  const std::lock_guard lock(mutex_);
+  d.merge(stream_diagnostics_);
+  return d;
 }
 
 }  // namespace terrascope

@@ -68,6 +68,7 @@ class RobotLink {
   // The robot's latest status report (its command gate's counts, speed), with its receive time.
   std::optional<std::pair<RobotStatus, std::int64_t>> robot_status() const;
   std::shared_ptr<const RigCalibration> rig() const;
+  // The assembler's warnings and the stream's: status and camera frames that did not decode.
   Diagnostics diagnostics() const;
   const RobotLinkConfig& config() const { return config_; }
 
@@ -120,6 +121,7 @@ class RobotLink {
   std::atomic<std::shared_ptr<LinkRecorder>> recorder_;
   std::optional<StreamFrame> profile_frame_;  // the last one received (under mutex_)
   std::optional<std::pair<RobotStatus, std::int64_t>> status_;
+  Diagnostics stream_diagnostics_;  // frames that did not decode (under mutex_)
   std::vector<std::thread> threads_;
 };
 

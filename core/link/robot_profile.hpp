@@ -24,10 +24,6 @@ struct LinkPorts {
   std::uint16_t command = 8312;   // drive commands, UDP, operator → robot
 };
 
-// The largest camera image a profile may give (8192 × 8192): every frame is decoded to this
-// size at most (core/link/camera_jpeg.hpp), so it bounds what one frame can allocate (192 MiB).
-inline constexpr long kMaxCameraPixels = 8192L * 8192L;
-
 struct RobotProfile {
   std::string name = "robot";
   std::string host = "127.0.0.1";  // the robot's address (stream and commands go there)

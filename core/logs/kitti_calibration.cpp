@@ -114,8 +114,10 @@ RigCalibration read_kitti_calibration(const std::filesystem::path& date_dir, std
     const std::optional<int> width = whole_int(size[0]), height = whole_int(size[1]);
     cam.width_px = width.value_or(0);
     cam.height_px = height.value_or(0);
-    if (cam.width_px <= 0 || cam.height_px <= 0 || cam.width_px > 100000 || cam.height_px > 100000) {
-      throw CalibrationError(cam_to_cam.path.string() + ": the size of camera " + sfx + " is not a valid image size");
+    if (cam.width_px <= 0 || cam.height_px <= 0 || cam.width_px > 65535 || cam.height_px > 65535 ||
+        long{cam.width_px} * cam.height_px > kMaxCameraPixels) {
+      throw CalibrationError(cam_to_cam.path.string() + ": the size of camera " + sfx +
+                             " is not a valid image size (at most 8192 × 8192 pixels)");
     }
     if (rectified) {
       // KITTI: rectified cameras sharing cam 0's rectification.

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
+#include "core/sensors/camera_image_decode.hpp"
 
 #include "core/logs/kitti_calibration.hpp"
 #include "core/logs/kitti_oxts.hpp"
@@ -273,6 +273,38 @@ std::vector<LidarPoint> parse_velodyne_bin(std::span<const std::byte> bytes, con
   return points;
 }
 
+// The image file decoded when it is an image of the camera's calibrated size; otherwise nothing,
+// with a warning naming the file (kMissingFile when it is not there, kBadRecord when it is not
+// such an image). A file larger than the camera's pixels could need in any format is refused
+// unread.
+cv::Mat KittiRawReader::read_camera_image(const fs::path& path, const CameraCalibration& camera) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) {
+    diagnostics_.warn(WarningKind::kMissingFile, path.string() + ": missing (" + ec.message() + ")");
+    return {};
+  }
+  const std::uintmax_t most = 4U * static_cast<std::uintmax_t>(kMaxCameraPixels) + (1U << 20);
+  std::string why = "it is " + std::to_string(size) + " bytes, more than any image of the camera's size";
+  cv::Mat bgr;
+  if (size <= most) {
+    std::vector<std::byte> bytes(static_cast<std::size_t>(size));
+    std::ifstream in(path, std::ios::binary);
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!in) {
+      why = "it could not be read";
+    } else {
+      bgr = decode_camera_image(bytes, camera, ImageFormats::kJpegOrPng, why);
+    }
+  }
+  if (bgr.empty()) {
+    diagnostics_.warn(WarningKind::kBadRecord, path.string() + ": not an image of camera " + camera.name + " (" +
+                                                   std::to_string(camera.width_px) + " × " +
+                                                   std::to_string(camera.height_px) + " px): " + why + "; skipped");
+  }
+  return bgr;
+}
+
 SensorBatch KittiRawReader::read(std::size_t i) {
   const Frame& f = frames_.at(i);
   SensorBatch batch;
@@ -303,11 +335,8 @@ SensorBatch KittiRawReader::read(std::size_t i) {
       img.stamp_ns = stamp;
       if (options_.load_images) {
         const fs::path png = drive_dir_ / ("image_0" + std::to_string(cam.kitti_id)) / "data" / frame_file(id, ".png");
-        img.bgr = cv::imread(png.string(), cv::IMREAD_COLOR);
-        if (img.bgr.empty()) {
-          diagnostics_.warn(WarningKind::kMissingFile, png.string() + ": missing or not an image");
-          continue;
-        }
+        img.bgr = read_camera_image(png, rig_->cameras.at(c));
+        if (img.bgr.empty()) continue;
       }
       batch.images.push_back(std::move(img));
     }

@@ -60,6 +60,7 @@ class KittiRawReader final : public BatchSource {
     std::vector<std::pair<std::int64_t, int>> by_time;  // (time, image id), in time order
   };
 
+  cv::Mat read_camera_image(const std::filesystem::path& path, const CameraCalibration& camera);
   void index_frames();
   void load_oxts();
   void find_cameras();

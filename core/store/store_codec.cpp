@@ -1,12 +1,14 @@
 #include "core/store/store_codec.hpp"
 
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
 #include <zstd.h>
 
 #include "core/base/error.hpp"
+#include "core/base/image_header.hpp"
 
 namespace terrascope {
 namespace {
@@ -25,19 +27,12 @@ T get(const std::uint8_t*& in) {
   return v;
 }
 
-// A PNG's width and height from its IHDR chunk, the first after the signature (bytes 16–23,
-// big-endian): read before the image is decoded, so that a header claiming a huge image is
-// refused without allocating it.
-bool png_header_is(std::span<const std::uint8_t> blob, std::uint32_t width, std::uint32_t height) {
-  static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (blob.size() < 24 || std::memcmp(blob.data(), kSignature, 8) != 0 || std::memcmp(blob.data() + 12, "IHDR", 4) != 0) {
-    return false;
-  }
-  const auto be32 = [&](std::size_t at) {
-    return std::uint32_t{blob[at]} << 24 | std::uint32_t{blob[at + 1]} << 16 | std::uint32_t{blob[at + 2]} << 8 |
-           std::uint32_t{blob[at + 3]};
-  };
-  return be32(16) == width && be32(20) == height;
+// A PNG's size from its IHDR, read before the image is decoded, so that a header claiming a
+// huge image is refused without allocating it.
+bool png_header_is(std::span<const std::uint8_t> blob, int width, int height) {
+  std::string why;
+  const std::optional<ImageHeader> h = read_png_header(std::as_bytes(blob), why);
+  return h && h->width_px == width && h->height_px == height;
 }
 
 }  // namespace

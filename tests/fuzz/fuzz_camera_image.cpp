@@ -10,7 +10,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto bytes = std::as_bytes(std::span(data, size));
   std::string why;
-  const std::optional<terrascope::JpegHeader> header = terrascope::read_jpeg_header(bytes, why);
+  const std::optional<terrascope::ImageHeader> header = terrascope::read_jpeg_header(bytes, why);
   if (!header && why.empty()) std::abort();
   if (header && (header->width_px < 1 || header->height_px < 1 || header->width_px > 65535 || header->height_px > 65535)) {
     std::abort();

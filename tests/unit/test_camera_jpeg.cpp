@@ -51,7 +51,7 @@ TEST(CameraJpeg, TheHeaderGivesTheSizeOpenCvEncoded) {
     const std::vector<std::byte> jpeg = encode(cv::Mat(c.height, c.width, c.type, cv::Scalar::all(90)),
                                                {cv::IMWRITE_JPEG_PROGRESSIVE, c.progressive ? 1 : 0});
     std::string why;
-    const std::optional<JpegHeader> h = read_jpeg_header(jpeg, why);
+    const std::optional<ImageHeader> h = read_jpeg_header(jpeg, why);
     ASSERT_TRUE(h) << c.width << "×" << c.height << ": " << why;
     EXPECT_EQ(h->width_px, c.width);
     EXPECT_EQ(h->height_px, c.height);
@@ -87,7 +87,7 @@ TEST(CameraJpeg, AForgedSizeIsRefusedBeforeOpenCvAllocatesIt) {
     jpeg[at + k + 1] = std::byte{0xFF};
   }
   std::string why;
-  const std::optional<JpegHeader> h = read_jpeg_header(jpeg, why);
+  const std::optional<ImageHeader> h = read_jpeg_header(jpeg, why);
   ASSERT_TRUE(h) << why;
   EXPECT_EQ(h->width_px, 32767);
   EXPECT_EQ(h->height_px, 32767);

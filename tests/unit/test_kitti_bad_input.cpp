@@ -3,14 +3,18 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 
 #include "core/base/error.hpp"
 #include "core/logs/kitti_raw_reader.hpp"
 #include "kitti_fixture.hpp"
+#include "tests/support/memory_cap.hpp"
 
 namespace terrascope {
 namespace {
@@ -151,6 +155,37 @@ TEST(KittiBadInput, MissingImageIsACountedWarning) {
   KittiRawReader no_images(fx.drive(), KittiReaderOptions{.load_images = false});
   EXPECT_EQ(no_images.read(0).images.size(), 1u);  // the stamp without pixels
   EXPECT_EQ(no_images.diagnostics().count(WarningKind::kMissingFile), 0u);
+}
+
+// An image is decoded only when its header says the calibrated size (1242 × 375 here): one of
+// another size is skipped with a warning naming it, and a PNG whose header claims 60000 × 60000
+// is refused from the header, in a child capped at 512 MB more address space (OpenCV would
+// allocate 10 GB for it).
+TEST(KittiBadInput, AnImageOfAnotherSizeThanItsCalibrationIsSkippedByName) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves more address space than the cap allows";
+#endif
+  KittiFixture fx(3);
+  const std::filesystem::path data = fx.drive() / "image_02" / "data";
+  cv::imwrite((data / "0000000000.png").string(), cv::Mat(375, 1242, CV_8UC3, cv::Scalar(10, 20, 30)));
+  cv::imwrite((data / "0000000001.png").string(), cv::Mat(376, 1241, CV_8UC3, cv::Scalar(10, 20, 30)));
+  cv::imwrite((data / "0000000002.png").string(), cv::Mat(375, 1242, CV_8UC3, cv::Scalar(10, 20, 30)));
+  {  // the third's IHDR says 60000 × 60000 (its CRC no longer matches: the header is read first)
+    std::fstream f(data / "0000000002.png", std::ios::binary | std::ios::in | std::ios::out);
+    const char big[8] = {0, 0, '\xEA', '\x60', 0, 0, '\xEA', '\x60'};
+    f.seekp(16);
+    f.write(big, sizeof big);
+  }
+  const int rc = with_memory_cap([&] {
+    KittiRawReader reader(fx.drive());
+    if (reader.read(0).images.size() != 1 || reader.read(0).images[0].bgr.cols != 1242) return 1;
+    if (!reader.read(1).images.empty() || !reader.read(2).images.empty()) return 2;
+    if (reader.diagnostics().count(WarningKind::kBadRecord) != 2) return 3;
+    const std::string m = all_messages(reader.diagnostics());
+    if (!contains(m, "0000000001.png: not an image of camera image_02 (1242 × 375 px): it is 1241 × 376 px")) return 4;
+    return contains(m, "0000000002.png: not an image of camera image_02 (1242 × 375 px): it is 60000 × 60000 px") ? 0 : 5;
+  });
+  EXPECT_EQ(rc, 0);
 }
 
 }  // namespace

@@ -407,9 +407,27 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }  // each connection closes here
+  {  // a frame of another size than the profile's camera: rejected, and the link says why
+    std::unique_ptr<TcpConnection> c = robot.accept(std::chrono::seconds(5));
+    ASSERT_TRUE(c) << "the link did not connect (2)";
+    c->write_all(encode_profile_frame(format_robot_profile(profile)), std::chrono::seconds(1));
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", cv::Mat(8, 16, CV_8UC3, cv::Scalar(10, 20, 30)), jpeg);
+    CameraFrame f{.camera_index = 0, .sequence = 1, .stamp_ns = 2, .jpeg = {}};
+    for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
+    c->write_all(encode_camera_frame(f), std::chrono::seconds(1));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (link.health().camera.received < 3 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
   const LinkHealth h = link.health();
-  EXPECT_EQ(h.camera.received, 2U);
-  EXPECT_EQ(h.camera.rejected, 0U);
+  EXPECT_EQ(h.camera.received, 3U);
+  EXPECT_EQ(h.camera.rejected, 1U);
+  const Diagnostics d = link.diagnostics();
+  ASSERT_EQ(d.count(WarningKind::kBadRecord), 1U);
+  EXPECT_NE(d.messages().at(0).find("a frame of camera front (8 × 8 px) not decoded: it is 16 × 8 px"), std::string::npos)
+      << d.messages().at(0);
   EXPECT_GE(h.stream_connects, 2U);
   EXPECT_TRUE(h.profile_received);
   ASSERT_TRUE(link.rig());
