@@ -9,7 +9,7 @@ cv::Mat decode_camera_jpeg(std::span<const std::byte> jpeg, const CameraCalibrat
   std::string why;
   cv::Mat bgr = decode_camera_image(jpeg, camera, ImageFormats::kJpeg, why);
   if (bgr.empty()) {
-    diagnostics.warn(WarningKind::kBadRecord, where + ": a frame of camera " + camera.name + " (" +
+    diagnostics.warn(WarningKind::kUnusableImage, where + ": a frame of camera " + camera.name + " (" +
                                                   std::to_string(camera.width_px) + " × " +
                                                   std::to_string(camera.height_px) + " px) not decoded: " + why);
   }

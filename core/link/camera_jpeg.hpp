@@ -16,7 +16,7 @@
 namespace terrascope {
 
 // The frame's image decoded to BGR when its header says a JPEG of `camera`'s size; otherwise an
-// empty image and one kBadRecord warning naming `where`, the camera, its size and the reason.
+// empty image and one kUnusableImage warning naming `where`, the camera, its size and the reason.
 cv::Mat decode_camera_jpeg(std::span<const std::byte> jpeg, const CameraCalibration& camera, Diagnostics& diagnostics,
                            const std::string& where);
 

@@ -274,7 +274,7 @@ std::vector<LidarPoint> parse_velodyne_bin(std::span<const std::byte> bytes, con
 }
 
 // The image file decoded when it is an image of the camera's calibrated size; otherwise nothing,
-// with a warning naming the file (kMissingFile when it is not there, kBadRecord when it is not
+// with a warning naming the file (kMissingFile when it is not there, kUnusableImage when it is not
 // such an image). A file larger than the camera's pixels could need in any format is refused
 // unread.
 cv::Mat KittiRawReader::read_camera_image(const fs::path& path, const CameraCalibration& camera) {
@@ -298,7 +298,7 @@ cv::Mat KittiRawReader::read_camera_image(const fs::path& path, const CameraCali
     }
   }
   if (bgr.empty()) {
-    diagnostics_.warn(WarningKind::kBadRecord, path.string() + ": not an image of camera " + camera.name + " (" +
+    diagnostics_.warn(WarningKind::kUnusableImage, path.string() + ": not an image of camera " + camera.name + " (" +
                                                    std::to_string(camera.width_px) + " × " +
                                                    std::to_string(camera.height_px) + " px): " + why + "; skipped");
   }

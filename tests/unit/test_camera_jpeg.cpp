@@ -95,7 +95,7 @@ TEST(CameraJpeg, AForgedSizeIsRefusedBeforeOpenCvAllocatesIt) {
     Diagnostics diag;
     const cv::Mat bgr = decode_camera_jpeg(jpeg, camera(64, 48), diag, "robot 10.0.0.2:8311");
     if (!bgr.empty()) return 1;
-    if (diag.count(WarningKind::kBadRecord) != 1) return 2;
+    if (diag.count(WarningKind::kUnusableImage) != 1) return 2;
     const std::string& m = diag.messages().at(0);
     const bool named = m.find("robot 10.0.0.2:8311") != std::string::npos && m.find("front") != std::string::npos &&
                        m.find("64 × 48 px") != std::string::npos && m.find("it is 32767 × 32767 px") != std::string::npos;
@@ -125,7 +125,7 @@ TEST(CameraJpeg, WhatIsNotAJpegOfTheCamerasSizeIsRefusedByName) {
   for (const auto& [bytes, words] : cases) {
     Diagnostics diag;
     EXPECT_TRUE(decode_camera_jpeg(bytes, camera(64, 48), diag, "test").empty()) << words;
-    ASSERT_EQ(diag.count(WarningKind::kBadRecord), 1U) << words;
+    ASSERT_EQ(diag.count(WarningKind::kUnusableImage), 1U) << words;
     EXPECT_NE(diag.messages().at(0).find(words), std::string::npos) << diag.messages().at(0);
   }
 }

@@ -180,7 +180,7 @@ TEST(KittiBadInput, AnImageOfAnotherSizeThanItsCalibrationIsSkippedByName) {
     KittiRawReader reader(fx.drive());
     if (reader.read(0).images.size() != 1 || reader.read(0).images[0].bgr.cols != 1242) return 1;
     if (!reader.read(1).images.empty() || !reader.read(2).images.empty()) return 2;
-    if (reader.diagnostics().count(WarningKind::kBadRecord) != 2) return 3;
+    if (reader.diagnostics().count(WarningKind::kUnusableImage) != 2) return 3;
     const std::string m = all_messages(reader.diagnostics());
     if (!contains(m, "0000000001.png: not an image of camera image_02 (1242 × 375 px): it is 1241 × 376 px")) return 4;
     return contains(m, "0000000002.png: not an image of camera image_02 (1242 × 375 px): it is 60000 × 60000 px") ? 0 : 5;

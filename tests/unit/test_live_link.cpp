@@ -326,12 +326,12 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
       EXPECT_EQ(b.images[0].bgr.cols, 659);
     }
   }
-  ASSERT_EQ(source.diagnostics().count(WarningKind::kBadRecord), 1U);
+  ASSERT_EQ(source.diagnostics().count(WarningKind::kUnusableImage), 1U);
   EXPECT_NE(source.diagnostics().messages().back().find("not decoded: it is 320 × 240 px"), std::string::npos)
       << source.diagnostics().messages().back();
   EXPECT_EQ(source.read(2).stamp_ns, want[2].stamp_ns);  // backwards: replayed from the start
   for (std::size_t i = 3; i < want.size(); ++i) (void)source.read(i);
-  EXPECT_EQ(source.diagnostics().count(WarningKind::kBadRecord), 1U);  // read twice, counted once
+  EXPECT_EQ(source.diagnostics().count(WarningKind::kUnusableImage), 1U);  // read twice, counted once
   // The LiDAR part is a capture like any other. A capture's reader keeps its tail as a sweep
   // too: here the first packet of the rotation after the last (the simulator's last batch
   // brought it along).
@@ -425,7 +425,7 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
   EXPECT_EQ(h.camera.received, 3U);
   EXPECT_EQ(h.camera.rejected, 1U);
   const Diagnostics d = link.diagnostics();
-  ASSERT_EQ(d.count(WarningKind::kBadRecord), 1U);
+  ASSERT_EQ(d.count(WarningKind::kUnusableImage), 1U);
   EXPECT_NE(d.messages().at(0).find("a frame of camera front (8 × 8 px) not decoded: it is 16 × 8 px"), std::string::npos)
       << d.messages().at(0);
   EXPECT_GE(h.stream_connects, 2U);

@@ -159,7 +159,7 @@ TEST(TerrainPipeline, ACorruptImageFileIsReportedAndTheDriveStillMaps) {
   std::vector<BatchReport> reports;
   pipeline.run([&](const BatchReport& r) { reports.push_back(r); });
   ASSERT_EQ(reports.size(), 3U);
-  EXPECT_EQ(reader.diagnostics().count(WarningKind::kMissingFile), 1U);
+  EXPECT_EQ(reader.diagnostics().count(WarningKind::kUnusableImage), 1U);
   ASSERT_FALSE(reader.diagnostics().messages().empty());
   EXPECT_NE(reader.diagnostics().messages().front().find("0000000001.png"), std::string::npos);
   std::size_t voxels = 0;
