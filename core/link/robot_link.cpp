@@ -64,7 +64,7 @@ void RobotLink::receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind) {
     if (!n) continue;
     d.receive_ns = now();
     d.size = static_cast<std::uint16_t>(*n);
-    if (const auto recorder = recorder_.load()) recorder->datagram(port, d.receive_ns, std::span(d.bytes).first(*n));
+    if (const auto recorder = this->recorder()) recorder->datagram(port, d.receive_ns, std::span(d.bytes).first(*n));
     {
       const std::lock_guard lock(mutex_);
       if (datagrams_.size() >= config_.max_datagrams_waiting) {
@@ -123,7 +123,7 @@ void RobotLink::read_stream(TcpConnection& connection, const Endpoint& robot, st
     const std::int64_t t = now();
     reader.feed(buffer.first(*n));
     while (std::optional<StreamFrame> frame = reader.next()) {
-      if (const auto recorder = recorder_.load()) recorder->frame(*frame);
+      if (const auto recorder = this->recorder()) recorder->frame(*frame);
       if (frame->type == StreamFrameType::kProfile) {
         take_profile(*frame, robot);
       } else if (frame->type == StreamFrameType::kStatus) {
@@ -236,7 +236,8 @@ void RobotLink::record_to(std::shared_ptr<LinkRecorder> recorder) {
     const std::lock_guard lock(mutex_);
     if (profile_frame_) recorder->frame(*profile_frame_);
   }
-  recorder_.store(std::move(recorder));
+  const std::lock_guard lock(recorder_mutex_);
+  recorder_ = std::move(recorder);
 }
 
 std::optional<SensorBatch> RobotLink::next_batch(std::chrono::milliseconds timeout) {
@@ -272,6 +273,11 @@ std::optional<RobotProfile> RobotLink::profile() const {
 std::optional<std::pair<RobotStatus, std::int64_t>> RobotLink::robot_status() const {
   const std::lock_guard lock(mutex_);
   return status_;
+}
+
+std::shared_ptr<LinkRecorder> RobotLink::recorder() const {
+  const std::lock_guard lock(recorder_mutex_);
+  return recorder_;
 }
 
 std::shared_ptr<const RigCalibration> RobotLink::rig() const {

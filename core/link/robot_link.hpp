@@ -61,7 +61,7 @@ class RobotLink {
   // Records everything received from now on into `recorder` (nothing: stop recording). The
   // robot's profile frame is written first, so a recording started mid-session is complete.
   void record_to(std::shared_ptr<LinkRecorder> recorder);
-  bool recording() const { return recorder_.load() != nullptr; }
+  bool recording() const { return recorder() != nullptr; }
 
   LinkHealth health() const;
   std::optional<RobotProfile> profile() const;  // given, or received on the stream
@@ -118,7 +118,11 @@ class RobotLink {
   std::size_t batches_out_ = 0;
   mutable std::mutex assembler_mutex_;  // the assembler thread works under it; health() reads under it
   std::vector<std::unique_ptr<UdpSocket>> sockets_;
-  std::atomic<std::shared_ptr<LinkRecorder>> recorder_;
+  // Not std::atomic<std::shared_ptr>: GCC 12's locks it with a pointer bit ThreadSanitizer cannot
+  // see, so every recording would be reported as a race.
+  std::shared_ptr<LinkRecorder> recorder() const;
+  mutable std::mutex recorder_mutex_;  // guards recorder_
+  std::shared_ptr<LinkRecorder> recorder_;
   std::optional<StreamFrame> profile_frame_;  // the last one received (under mutex_)
   std::optional<std::pair<RobotStatus, std::int64_t>> status_;
   Diagnostics stream_diagnostics_;  // frames that did not decode (under mutex_)
