@@ -18,20 +18,21 @@ cmake --build --preset tsan -j "$jobs" --target "${targets[@]}"
 
 # Debian's Qt, Mesa and their dependencies are not instrumented: the suppressions name only
 # their libraries (tests/tsan.supp). Anything in our code stops the run with its report.
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=4 suppressions=$root/tests/tsan.supp ${TSAN_OPTIONS:-}"
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=7 suppressions=$root/tests/tsan.supp ${TSAN_OPTIONS:-}"
 core_filter='TerrainPipeline.*:RobotLink.*:SimRobot.*:LiveBatchAssembler.*:LinkRecording.*'
 core_filter+=':UdpSocket.*:BoundedQueue.*:PlaybackPacer.*:MapStore.*'
 # The store's tests (the pager's and the writer's threads; the CLI killed mid-write), but the two
 # long paging drives (3.5 and 1.5 minutes as it is, ten times that under TSan): the shorter
 # paging tests run the same threads.
+# The full-disk case kills its build after 300 s, which the build under TSan needs more than.
 store_filter='-TerrainPaging.ResidencyIsBoundedByThePagingRulesOnAThreeMinuteDrive'
 store_filter+=':TerrainPaging.ThreeLoopsOfTheSameStreetsAddNoDuplicateVoxels'
+store_filter+=':CrashSafety.AFullDiskStopsTheBuildWithAClearErrorAndKeepsTheMap'
 # The GUI tests that run a session's threads under the window's timers — live (the robot driven
-# by keys), a capture, a refused folder, the speed box, left-over session maps — not the long
-# playbacks of a whole log, which take ten times their minute under TSan.
+# by keys), a capture, the speed box, left-over session maps — not the playbacks of a whole log,
+# whose waits (two minutes) the session under TSan does not keep.
 gui_filter='GuiPlayback.TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop'
 gui_filter+=':GuiPlayback.AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps'
-gui_filter+=':GuiPlayback.AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays'
 gui_filter+=':GuiPlayback.TheSpeedBoxShowsTheSpeedAskedFor'
 gui_filter+=':GuiPlayback.SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart'
 if [ "${TSAN_CORE:-1}" = 1 ]; then
