@@ -9,10 +9,25 @@
 #include "app/cli_output.hpp"
 #include "core/base/output_paths.hpp"
 #include "core/link/live_source.hpp"
+#include "core/link/link_key.hpp"
 #include "core/link/robot_link.hpp"
 
 namespace terrascope::cli {
 namespace {
+
+// What the link refused as not the robot's, and whether what it took was authenticated.
+std::string trust_line(const LinkTrust& t) {
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "trust: robot %s%s; refused %zu forged, %zu replayed, %zu too far ahead, %zu before the session, "
+                "%zu from other senders, %zu stale; %zu failed handshakes, %zu forged frames; %zu images over budget; "
+                "%zu thread faults caught",
+                t.robot.empty() ? "not authenticated" : ("\"" + t.robot + "\" authenticated").c_str(),
+                t.unauthenticated_sensor ? ", LiDAR an unauthenticated sensor" : "", t.forged, t.replayed,
+                t.too_far_ahead, t.before_session, t.foreign_sender, t.stale, t.handshakes_failed, t.frames_forged,
+                t.images_dropped, t.thread_faults);
+  return line;
+}
 
 std::string stream_line(const char* name, const StreamHealth& s) {
   char line[256];
@@ -39,10 +54,12 @@ CLI::App* add_live_command(CLI::App& app, LiveArgs& args) {
   cmd->add_option("--wait", args.first_batch_timeout_s, "Give up when no batch came within this long (s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--profile", args.profile_path, "The robot profile (TOML); otherwise the one the robot sends");
+  cmd->add_option("--key", args.key_path, "The robot's link key file (mode 0600); otherwise the profile's key_file");
   cmd->add_option("--record", args.record_dir,
                   "Record everything received into this folder (profile.toml, link.pcap, stream.bin), "
                   "which `build` and the application open as a log");
-  cmd->add_option("--listen", args.listen_host, "Address the UDP streams are received on");
+  cmd->add_option("--listen", args.listen_host,
+                  "Address the UDP streams are received on (default: the local address that faces the robot)");
   cmd->add_option("--lidar-port", args.ports.lidar, "Velodyne data packets (UDP)");
   cmd->add_option("--position-port", args.ports.position, "Velodyne position packets (UDP)");
   cmd->add_option("--nav-port", args.ports.nav, "Navigation datagrams (UDP)");
@@ -60,6 +77,9 @@ int run_live(const LiveArgs& args) {
     config.profile = read_robot_profile(args.profile_path);
     config.ports = args.ports;  // the command line's ports, which default to the standard ones
   }
+  std::filesystem::path key_file = args.key_path;
+  if (key_file.empty() && config.profile) key_file = config.profile->key_file;
+  if (!key_file.empty()) config.link_key = read_link_key(key_file);
   // Every output can be written, before the link opens.
   check_build_outputs(args.build, {});
   if (!args.record_dir.empty()) prepare_output_folder(args.record_dir, {}, false, {});
@@ -75,7 +95,7 @@ int run_live(const LiveArgs& args) {
   options.first_batch_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(args.first_batch_timeout_s * 1000));
   LiveSource source(link, options);
   std::printf("live: connecting to %s (stream tcp %u), receiving on %s (lidar %u, position %u, navigation %u)\n",
-              args.host.c_str(), args.ports.stream, args.listen_host.c_str(), args.ports.lidar, args.ports.position,
+              args.host.c_str(), args.ports.stream, link.config().listen_host.c_str(), args.ports.lidar, args.ports.position,
               args.ports.nav);
   std::fflush(stdout);
   const int rc = build_from_source(source, args.build, SourceMode::kLive, [&](const BatchReport& report) {
@@ -101,6 +121,7 @@ int run_live(const LiveArgs& args) {
               "dropped; %zu images late (%zu too old); %zu sweeps without a profile; %zu batches out of time order\n",
               h.stream_connects, h.profile_received ? "received" : "missing", h.batches, h.batches_dropped,
               h.datagrams_dropped, h.images_late, h.images_too_old, h.sweeps_without_profile, source.batches_out_of_order());
+  std::printf("  %s\n", trust_line(h.trust).c_str());
   if (!h.last_error.empty()) std::printf("  last link error: %s\n", h.last_error.c_str());
   if (const auto status = link.robot_status()) {
     const RobotStatus& r = status->first;

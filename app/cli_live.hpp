@@ -19,8 +19,9 @@ namespace terrascope::cli {
 struct LiveArgs {
   BuildArgs build;
   std::string host;
-  std::string listen_host = "0.0.0.0";
+  std::string listen_host;   // empty: the local address that faces the robot
   std::string profile_path;  // otherwise the robot's, from its stream
+  std::string key_path;      // otherwise the profile's key_file
   double seconds = 0.0;      // of data; 0: until the link goes quiet
   double idle_end_s = 10.0;
   double first_batch_timeout_s = 30.0;

@@ -30,6 +30,7 @@
 #include "core/base/output_paths.hpp"
 #include "core/link/drive_command.hpp"
 #include "core/link/link_faults.hpp"
+#include "core/link/link_key.hpp"
 #include "core/link/robot_profile.hpp"
 #include "core/link/udp_socket.hpp"
 #include "core/logs/kitti_raw_writer.hpp"
@@ -185,16 +186,17 @@ int run_serve(const ServeArgs& args) {
   config.operator_host = args.operator_host;
   config.listen_host = args.listen_host;
   config.ports = args.ports;
-  // The key: the file's, or a new one written there for the operator station to read.
+  // The key: the file's, or a new one written there (mode 0600) for the operator station to read.
   const std::filesystem::path key_path(args.key_path);
   if (std::filesystem::exists(key_path)) {
-    config.command_key = terrascope::read_command_key(key_path);
+    config.link_key = terrascope::read_link_key(key_path);
   } else {
-    config.command_key = terrascope::make_command_key();
-    terrascope::write_command_key(key_path, config.command_key);
-    std::printf("wrote a new command key to %s\n", key_path.c_str());
+    config.link_key = terrascope::make_link_key();
+    terrascope::write_link_key(key_path, config.link_key);
+    std::printf("wrote a new link key to %s\n", key_path.c_str());
   }
-  config.command_key_file = std::filesystem::absolute(key_path).string();
+  // The robot's epoch rises across restarts: kept beside the key.
+  config.state_file = key_path.string() + ".epoch";
   config.faults.loss = args.loss;
   config.faults.reorder = args.reorder;
   config.faults.duplicate = args.duplicate;
@@ -207,7 +209,9 @@ int run_serve(const ServeArgs& args) {
   config.restart_at_ns = args.restart_at_s >= 0.0 ? static_cast<std::int64_t>(args.restart_at_s * 1e9) : -1;
   sim::SimRobot robot(config);
   if (!args.profile_path.empty()) {
-    terrascope::write_robot_profile(robot.profile(), args.profile_path);
+    terrascope::RobotProfile local = robot.profile();  // the operator's copy names the key file
+    local.key_file = std::filesystem::absolute(key_path);
+    terrascope::write_robot_profile(local, args.profile_path);
     std::printf("wrote the robot profile to %s\n", args.profile_path.c_str());
   }
   std::printf(
@@ -357,7 +361,7 @@ int main(int argc, char** argv) {
   serve->add_option("--seconds", serve_args.seconds, "Length of the drive in seconds")->check(CLI::PositiveNumber);
   serve->add_option("--to", serve_args.operator_host, "Where the UDP streams go (the operator station)");
   serve->add_option("--listen", serve_args.listen_host, "Address the stream and the command port listen on");
-  serve->add_option("--key", serve_args.key_path, "Command key file (made with a new key when absent)");
+  serve->add_option("--key", serve_args.key_path, "Link key file (made with a new key, mode 0600, when absent; FILE.epoch keeps the robot's session number)");
   serve->add_option("--profile-out", serve_args.profile_path, "Also write the robot profile (TOML) here");
   serve->add_option("--drive", serve_args.drive, "route: follow the route; commands: drive by the operator (default)")
       ->check(CLI::IsMember({"route", "commands"}));
@@ -384,6 +388,9 @@ int main(int argc, char** argv) {
       ->add_option("--restart-at", serve_args.restart_at_s,
                    "Fault: the robot restarts at this drive time (s; -1: never; its software down 1.5 s, counters from 0)")
       ->check(CLI::NonNegativeNumber);
+  std::string key_out;
+  CLI::App* key = app.add_subcommand("key", "Make a new link key for a robot and its operator stations (mode 0600)");
+  key->add_option("file", key_out, "The key file to create (never overwritten)")->required();
   ReplayArgs replay_args;
   CLI::App* replay = app.add_subcommand("replay", "Send a Velodyne capture's packets at their recorded timing");
   replay->add_option("capture", replay_args.capture, "The capture (.pcap / .pcapng)")->required();
@@ -404,6 +411,10 @@ int main(int argc, char** argv) {
     if (app.got_subcommand(snapshot)) return run_snapshot(t_s, out_dir, seed, snapshot_force);
     if (app.got_subcommand(serve)) return run_serve(serve_args);
     if (app.got_subcommand(replay)) return run_replay(replay_args);
+    if (app.got_subcommand(key)) {
+      terrascope::write_link_key(key_out, terrascope::make_link_key());
+      std::printf("wrote a new link key to %s\n", key_out.c_str());
+    }
     return terrascope::cli::kExitOk;
   });
 }

@@ -4,13 +4,17 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <numbers>
 #include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/link/datagram_seal.hpp"
+#include "core/link/link_epoch.hpp"
 #include "core/link/nav_datagram.hpp"
+#include "core/link/stream_session.hpp"
 #include "core/sensors/nmea.hpp"
 #include "core/link/robot_stream.hpp"
 #include "sim/sim_rig.hpp"
@@ -91,10 +95,28 @@ CameraFrame camera_frame_of(const CameraImage& image, std::uint32_t sequence, in
   return f;
 }
 
+// A connection to the stream that has not completed the handshake yet.
+struct PendingClient {
+  std::unique_ptr<TcpConnection> connection;
+  RobotStreamReader reader{RobotStreamReader::Mode::kLink};
+  RobotHandshake handshake;
+  Steady::time_point deadline;
+  PendingClient(std::unique_ptr<TcpConnection> c, const LinkKeys& keys, std::uint64_t epoch)
+      : connection(std::move(c)), handshake(keys, epoch), deadline(Steady::now() + std::chrono::seconds(2)) {}
+};
+
+struct StreamClient {
+  std::unique_ptr<TcpConnection> connection;
+  StreamSealer sealer;
+};
+
+constexpr std::size_t kMaxPendingClients = 8;
+
 }  // namespace
 
 struct SimRobot::Impl {
   SimRobotConfig config;
+  LinkKeys keys;
   UdpSocket sender;
   UdpSocket commands;
   std::unique_ptr<TcpListener> listener;
@@ -102,17 +124,30 @@ struct SimRobot::Impl {
   std::atomic<bool> link_down{false};  // a restart or an outage: no stream connection
   mutable std::mutex mutex;            // guards what follows
   std::condition_variable wake;
-  std::deque<std::vector<std::byte>> frames;  // for the stream client
+  std::deque<std::pair<StreamFrameType, std::vector<std::byte>>> frames;  // for the stream client
+  std::uint64_t epoch;
   CommandGate gate;
   std::int64_t last_accept_ns = 0;
   SimRobotStats stats;
   RobotProfile profile;
+  std::array<std::uint64_t, 3> counters{};  // of the sealed UDP streams: LiDAR, position, navigation
 
   explicit Impl(SimRobotConfig c)
       : config(std::move(c)),
+        keys(config.link_key, config.robot_name),
         commands(Endpoint{config.listen_host, config.ports.command}),
         listener(std::make_unique<TcpListener>(Endpoint{config.listen_host, config.ports.stream})),
-        gate(config.command_key, [this] { return config.clock(); }) {}
+        epoch(new_epoch()),
+        gate(keys.operator_to_robot, epoch, [this] { return config.clock(); }) {
+    stats.epoch = epoch;
+  }
+
+  std::uint64_t new_epoch() {
+    if (config.state_file.empty()) return link_epoch_from_clock(config.clock);
+    const LinkEpoch e = next_link_epoch(config.state_file, config.clock);
+    if (!e.warning.empty()) std::fprintf(stderr, "terrascope-sim: %s\n", e.warning.c_str());
+    return e.epoch;
+  }
 
   void serve_commands() {
     std::array<std::byte, 256> buffer{};
@@ -124,49 +159,128 @@ struct SimRobot::Impl {
     }
   }
 
+  // One operator at a time: the latest to complete the handshake. Connections that do not
+  // complete it within 2 s (or send anything else) are closed; they never hold the stream.
   void serve_stream() {
+    std::vector<PendingClient> pending;
+    std::optional<StreamClient> client;
+    std::vector<std::byte> buffer(4096);
     while (!stop.load()) {
       if (link_down.load()) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        pending.clear();
+        client.reset();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
         continue;
       }
-      std::unique_ptr<TcpConnection> client = listener->accept(std::chrono::milliseconds(100));
-      if (!client) continue;
-      {
+      if (std::unique_ptr<TcpConnection> c = listener->accept(std::chrono::milliseconds(client ? 0 : 10))) {
+        if (pending.size() >= kMaxPendingClients) {
+          pending.erase(pending.begin());
+          refused();
+        }
         const std::lock_guard lock(mutex);
-        ++stats.stream_clients;
-        frames.clear();  // a new client starts with the profile and what comes next
+        pending.emplace_back(std::move(c), keys, epoch);
+      }
+      for (std::size_t i = 0; i < pending.size();) {
+        std::optional<StreamClient> authenticated;
+        const bool keep = advance(pending[i], buffer, authenticated);
+        if (authenticated) {
+          client = std::move(authenticated);  // replaces the one before: an operator that came back
+          start_client(*client);
+        }
+        if (keep && !authenticated) {
+          ++i;
+        } else {
+          if (!keep) refused();
+          pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
+        }
+      }
+      if (client && !send_waiting(*client)) client.reset();
+    }
+  }
+
+  void refused() {
+    const std::lock_guard lock(mutex);
+    ++stats.stream_refused;
+  }
+
+  // Reads what a pending connection sent, answers its hello; false when it is to be closed
+  // (a wrong key, a frame out of place, the peer gone, too slow). `done` when it authenticated.
+  bool advance(PendingClient& p, std::span<std::byte> buffer, std::optional<StreamClient>& done) {
+    if (Steady::now() > p.deadline) return false;
+    try {
+      const std::optional<std::size_t> n = p.connection->read(buffer, std::chrono::milliseconds(0));
+      if (!n) return false;
+      p.reader.feed(buffer.first(*n));
+      while (std::optional<StreamFrame> f = p.reader.next()) {
+        if (f->type == StreamFrameType::kHello) {
+          p.connection->write_all(p.handshake.on_hello(*f), std::chrono::milliseconds(500));
+        } else {
+          p.handshake.on_auth(*f);  // AuthError or ParseError unless it is the right auth
+          done = StreamClient{std::move(p.connection), p.handshake.robot_frames()};
+          return true;
+        }
+      }
+      return p.reader.buffered_bytes() <= 4096;  // a handshake is small
+    } catch (const Error&) {
+      return false;
+    }
+  }
+
+  void start_client(StreamClient& c) {
+    {
+      const std::lock_guard lock(mutex);
+      ++stats.stream_clients;
+      frames.clear();  // a new client starts with the profile and what comes next
+    }
+    const std::string text = format_robot_profile(profile);
+    try {
+      c.connection->write_all(c.sealer.seal(StreamFrameType::kProfile, as_bytes_of(text)), std::chrono::seconds(2));
+    } catch (const IoError&) {
+      c.connection.reset();
+    }
+  }
+
+  // Sends the frames waiting (up to 10 ms for one); false when the operator went away.
+  bool send_waiting(StreamClient& c) {
+    if (!c.connection) return false;
+    for (;;) {
+      std::pair<StreamFrameType, std::vector<std::byte>> frame;
+      {
+        std::unique_lock lock(mutex);
+        wake.wait_for(lock, std::chrono::milliseconds(10), [&] { return stop.load() || !frames.empty(); });
+        if (frames.empty()) return true;
+        frame = std::move(frames.front());
+        frames.pop_front();
       }
       try {
-        client->write_all(encode_profile_frame(format_robot_profile(profile)), std::chrono::seconds(2));
-        while (!stop.load() && !link_down.load()) {
-          std::vector<std::byte> frame;
-          {
-            std::unique_lock lock(mutex);
-            wake.wait_for(lock, std::chrono::milliseconds(100), [&] { return stop.load() || !frames.empty(); });
-            if (frames.empty()) continue;
-            frame = std::move(frames.front());
-            frames.pop_front();
-          }
-          client->write_all(frame, std::chrono::seconds(2));
-        }
+        c.connection->write_all(c.sealer.seal(frame.first, frame.second), std::chrono::seconds(2));
       } catch (const IoError&) {
-        // The operator went away (or stopped reading): wait for the next one.
+        return false;  // the operator went away (or stopped reading): wait for the next one
       }
     }
   }
 
-  void queue_frame(std::vector<std::byte> frame) {
+  void queue_frame(StreamFrameType type, std::vector<std::byte> payload) {
     {
       const std::lock_guard lock(mutex);
-      frames.push_back(std::move(frame));
+      frames.emplace_back(type, std::move(payload));
       while (frames.size() > 16) frames.pop_front();  // a slow client loses the oldest frames
     }
     wake.notify_one();
   }
 
-  void send_udp(std::uint16_t port, std::span<const std::byte> datagram, LinkFaults& faults, std::int64_t t_ns) {
-    for (const auto& d : faults.offer(datagram, t_ns)) sender.send_to(Endpoint{config.operator_host, port}, d);
+  // Sealed (the robot relays its sensors' packets with its own tag), then the faults.
+  void send_udp(SealedStream stream, std::uint16_t port, std::span<const std::byte> datagram, LinkFaults& faults,
+                std::int64_t t_ns) {
+    std::uint64_t counter = 0;
+    std::uint64_t session = 0;
+    {
+      const std::lock_guard lock(mutex);
+      counter = ++counters.at(static_cast<std::size_t>(stream) - 1);
+      session = epoch;
+    }
+    const std::vector<std::byte> sealed = seal_datagram(keys.robot_to_operator, stream, session, counter, datagram);
+    for (const auto& d : faults.offer(sealed, t_ns)) sender.send_to(Endpoint{config.operator_host, port}, d);
   }
 
   // Drives the vehicle by the gate's verdict, and notes dead-man stops.
@@ -226,7 +340,7 @@ struct SimRobot::Impl {
     const SensorBatch batch = d.sim.read(i);
     for (const Item& item : items_in_time_order(d.sim.packets(), batch, d.last_nav_ns)) send_item(d, batch, item);
     if (i % 5 == 4 && !link_down.load()) {  // twice a second: what the gate made of the commands
-      queue_frame(encode_status_frame(status(d)));
+      queue_frame(StreamFrameType::kStatus, encode_status_payload(status(d)));
     }
     const std::lock_guard lock(mutex);
     ++stats.batches;
@@ -248,7 +362,7 @@ struct SimRobot::Impl {
     link_down.store(d.lidar_faults.in_outage(t));
     switch (item.kind) {
       case 0:
-        send_udp(config.ports.lidar, d.sim.packets()[item.index].payload, d.lidar_faults, t);
+        send_udp(SealedStream::kLidar, config.ports.lidar, d.sim.packets()[item.index].payload, d.lidar_faults, t);
         break;
       case 1:
         send_nav(d, batch.nav[item.index], t);
@@ -273,15 +387,21 @@ struct SimRobot::Impl {
     }
   }
 
+  // Down, then up in a new session: a new epoch, counters from 1, a new gate (commands of the
+  // old session refused; the vehicle stops until the operator drives it in the new one).
   void restart(Drive& d) {
     link_down.store(true);
-    if (!d.restarted) {
-      d.restarted = true;
-      const std::lock_guard lock(mutex);
-      ++stats.restarts;
-    }
     d.nav_sequence = 0;
     std::fill(d.camera_sequence.begin(), d.camera_sequence.end(), 0U);
+    if (d.restarted) return;
+    d.restarted = true;
+    const std::uint64_t next = std::max(new_epoch(), epoch + 1);
+    const std::lock_guard lock(mutex);
+    ++stats.restarts;
+    epoch = next;
+    stats.epoch = epoch;
+    counters = {};
+    gate = CommandGate(keys.operator_to_robot, epoch, [this] { return config.clock(); });
   }
 
   void send_nav(Drive& d, const NavSample& sample, std::int64_t t) {
@@ -290,7 +410,7 @@ struct SimRobot::Impl {
     n.sample = sample;
     n.position_sigma_m = {0.02F, 0.02F, 0.04F};
     n.attitude_sigma_rad = {0.0005F, 0.0005F, 0.0005F};
-    send_udp(config.ports.nav, encode_nav_datagram(n), d.nav_faults, t);
+    send_udp(SealedStream::kNav, config.ports.nav, encode_nav_datagram(n), d.nav_faults, t);
     {
       const std::lock_guard lock(mutex);
       ++stats.nav_datagrams;
@@ -303,7 +423,8 @@ struct SimRobot::Impl {
     const auto nearest = std::min_element(batch.nav.begin(), batch.nav.end(), [&](const auto& a, const auto& b) {
       return std::llabs(a.stamp_ns - batch.stamp_ns) < std::llabs(b.stamp_ns - batch.stamp_ns);
     });
-    send_udp(config.ports.position, position_packet_of(*nearest, d.sim.vehicle().speed_mps()), d.position_faults, t);
+    send_udp(SealedStream::kPosition, config.ports.position, position_packet_of(*nearest, d.sim.vehicle().speed_mps()),
+             d.position_faults, t);
     const std::lock_guard lock(mutex);
     ++stats.position_packets;
   }
@@ -311,7 +432,7 @@ struct SimRobot::Impl {
   void send_camera(Drive& d, const CameraImage& image, std::int64_t t) {
     if (d.lidar_faults.in_outage(t)) return;
     const std::uint32_t sequence = d.camera_sequence.at(static_cast<std::size_t>(image.camera_index))++;
-    queue_frame(encode_camera_frame(camera_frame_of(image, sequence, config.jpeg_quality)));
+    queue_frame(StreamFrameType::kCameraJpeg, encode_camera_payload(camera_frame_of(image, sequence, config.jpeg_quality)));
     const std::lock_guard lock(mutex);
     ++stats.camera_frames;
   }
@@ -320,7 +441,8 @@ struct SimRobot::Impl {
     const std::lock_guard lock(mutex);
     const CommandGateCounts& c = gate.counts();
     return {.accepted = c.accepted, .malformed = c.malformed, .forged = c.forged, .replayed = c.replayed,
-            .out_of_order = c.out_of_order, .stale = c.stale,
+            .out_of_order = c.out_of_order, .stale = c.stale, .other_session = c.other_session,
+            .too_far_ahead = c.too_far_ahead,
             .dead_man_stops = static_cast<std::uint32_t>(stats.dead_man_stops),
             .emergency_stopped = gate.emergency_stopped(), .driving = d.driving,
             .speed_mps = static_cast<float>(d.sim.vehicle().speed_mps())};
@@ -331,10 +453,9 @@ SimRobot::SimRobot(SimRobotConfig config) {
   if (!config.clock) config.clock = system_now_ns;
   impl_ = std::make_unique<Impl>(std::move(config));
   RobotProfile& p = impl_->profile;
-  p.name = "terrascope-sim";
+  p.name = impl_->config.robot_name;
   p.host = impl_->config.listen_host;
   p.ports = impl_->config.ports;
-  p.command_key_file = impl_->config.command_key_file;
   p.lidar_model = VelodyneModel::kHdl32e;
   p.rig_imu = make_sim_rig(impl_->config.sim.rig);
 }

@@ -4,11 +4,14 @@
 // would (docs/robot-link.md) — Velodyne data and position packets and navigation datagrams on
 // UDP, its profile and JPEG camera frames on the TCP stream it listens on — paced to their
 // times, and it drives by the authenticated commands it receives (CommandGate: dead man,
-// emergency stop). Faults can be injected into what it sends.
+// emergency stop). Everything it sends is signed with the link key (docs/link-security.md); its
+// stream serves one operator at a time, the latest to complete the handshake. Faults can be
+// injected into what it sends.
 
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <string>
@@ -32,11 +35,14 @@ struct SimRobotConfig {
   std::string operator_host = "127.0.0.1";  // where the UDP streams go
   std::string listen_host = "127.0.0.1";    // where the stream and the command port listen
   LinkPorts ports;
-  std::vector<std::uint8_t> command_key;  // the pre-shared key (ConfigError when empty)
-  std::string command_key_file;           // named in the profile it sends
+  std::string robot_name = "terrascope-sim";
+  std::vector<std::uint8_t> link_key;  // the pre-shared link key (ConfigError when shorter than 16 bytes)
+  // Where the robot keeps its epoch across restarts (link_epoch.hpp); empty: from the clock.
+  std::filesystem::path state_file;
   LinkFaultConfig faults;
   // Drive time of a restart: the robot's software is down 1.5 s (nothing sent, the stream
-  // closed; the vehicle drives on), then it comes back, its sequence numbers from 0. -1: none.
+  // closed; the vehicle drives on), then it comes back in a new session (a new epoch, its
+  // counters from 1, the commands of the old session refused). -1: none.
   std::int64_t restart_at_ns = -1;
   int jpeg_quality = 90;
   std::function<std::int64_t()> clock;    // real-time clock (ns since the epoch); the system's by default
@@ -44,7 +50,10 @@ struct SimRobotConfig {
 
 struct SimRobotStats {
   std::size_t batches = 0, packets = 0, position_packets = 0, nav_datagrams = 0, camera_frames = 0;
-  std::size_t stream_clients = 0, restarts = 0;
+  std::size_t stream_clients = 0;   // operators that completed the handshake
+  std::size_t stream_refused = 0;   // connections that did not (no key, wrong key, too slow, malformed)
+  std::size_t restarts = 0;
+  std::uint64_t epoch = 0;          // the robot's session now
   LinkFaultCounts faults;  // of the LiDAR stream
   CommandGateCounts commands;
   std::size_t dead_man_stops = 0;
@@ -56,7 +65,7 @@ struct SimRobotStats {
 class SimRobot {
  public:
   // Binds the command port and the stream's listener: IoError naming the port when one is taken.
-  // ConfigError without a command key or with fault probabilities out of range.
+  // ConfigError without a link key or with fault probabilities out of range.
   explicit SimRobot(SimRobotConfig config);
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;
@@ -65,7 +74,7 @@ class SimRobot {
   void run();   // serves until the drive ends or stop()
   void stop();  // from any thread
   SimRobotStats stats() const;
-  RobotProfile profile() const;
+  RobotProfile profile() const;  // as it sends it: no key file, no local path
 
  private:
   struct Impl;

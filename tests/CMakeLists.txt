@@ -14,6 +14,8 @@ add_executable(terrascope_core_tests
   unit/test_bounded_queue.cpp
   unit/test_playback_pacer.cpp
   unit/test_drive_command.cpp
+  unit/test_link_security.cpp
+  unit/test_link_attacks.cpp
   unit/test_link_messages.cpp
   unit/test_camera_jpeg.cpp
   unit/test_live_link.cpp

@@ -61,6 +61,10 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
                                        "QPushButton:checked { background: #601410; }"
                                        "QPushButton:disabled { background: #d9b3b0; color: #f5f5f5; }"));
   connect(estop_, &QPushButton::toggled, this, [this](bool on) {
+    if (on) {
+      estop_since_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::system_clock::now().time_since_epoch()).count();
+    }
     if (connection_ && connection_->commands()) connection_->commands()->set_emergency_stop(on);
     estop_->setText(on ? tr("STOPPED — click to release") : tr("EMERGENCY STOP (Esc)"));
     refresh();
@@ -89,6 +93,11 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
   timer_ = new QTimer(this);
   connect(timer_, &QTimer::timeout, this, &LinkPanel::refresh);
   timer_->start(250);
+  heartbeat_ = new QTimer(this);
+  connect(heartbeat_, &QTimer::timeout, this, [this] {
+    if (connection_ && connection_->commands()) connection_->commands()->heartbeat();
+  });
+  heartbeat_->start(50);
   set_connection(nullptr);
 }
 
@@ -156,6 +165,22 @@ bool LinkPanel::drive_key(int key, bool down) {
 
 void LinkPanel::set_emergency_stop(bool on) { estop_->setChecked(on); }
 
+// The stop goes at 20 Hz until released; the robot's status says when it took it.
+QString LinkPanel::estop_state(std::int64_t now) const {
+  const auto status = connection_->link()->robot_status();
+  if (status && status->first.emergency_stopped && status->second >= estop_since_ns_) {
+    return tr(" — EMERGENCY STOP, acknowledged by the robot");
+  }
+  return tr(" — EMERGENCY STOP sent %1 s ago, not yet acknowledged by the robot")
+      .arg(static_cast<double>(now - estop_since_ns_) * 1e-9, 0, 'f', 1);
+}
+
+void LinkPanel::release_drive_keys() {
+  if (held_.empty()) return;
+  held_.clear();
+  send_held();
+}
+
 bool LinkPanel::emergency_stop() const { return estop_->isChecked(); }
 
 void LinkPanel::hold(int key, bool down) {
@@ -197,6 +222,32 @@ void LinkPanel::refresh() {
   html += stream_row("LiDAR", h.lidar, now) + stream_row("position", h.position, now) + stream_row("navigation", h.nav, now) +
           stream_row("cameras", h.camera, now);
   html += QStringLiteral("</table>");
+  // What the link takes is the robot's only when its handshake proved the key (docs/link-security.md).
+  const LinkTrust& t = h.trust;
+  if (t.authenticated) {
+    html += tr("<span style='color:#1b7f3b'>authenticated</span>: robot \"%1\", session %2")
+                .arg(QString::fromStdString(t.robot).toHtmlEscaped())
+                .arg(t.robot_epoch);
+  } else {
+    html += tr("<span style='color:#b3261e'>robot not authenticated</span>");
+  }
+  if (t.unauthenticated_sensor) html += tr("; <span style='color:#b3261e'>LiDAR: unauthenticated sensor</span>");
+  html += QStringLiteral("<br>");
+  if (t.refused() + t.handshakes_failed + t.images_dropped + t.thread_faults > 0) {
+    html += tr("<span style='color:#b3261e'>refused: %1 forged, %2 replayed, %3 from other senders, %4 stale, %5 before "
+               "the session, %6 too far ahead; %7 failed handshakes, %8 forged frames; %9 images over budget; %10 "
+               "faults caught</span><br>")
+                .arg(t.forged)
+                .arg(t.replayed)
+                .arg(t.foreign_sender)
+                .arg(t.stale)
+                .arg(t.before_session)
+                .arg(t.too_far_ahead)
+                .arg(t.handshakes_failed)
+                .arg(t.frames_forged)
+                .arg(t.images_dropped)
+                .arg(t.thread_faults);
+  }
   html += tr("batches %1 received, %2 dropped by the link; images late %3, too old %4")
               .arg(h.batches)
               .arg(h.batches_dropped)
@@ -214,7 +265,7 @@ void LinkPanel::refresh() {
             .arg(s->sent())
             .arg(static_cast<double>(last.linear_mps), 0, 'f', 1)
             .arg(static_cast<double>(last.angular_radps), 0, 'f', 2)
-            .arg(s->emergency_stop() ? tr(" — EMERGENCY STOP") : QString());
+            .arg(s->emergency_stop() ? estop_state(now) : QString());
   } else {
     c = tr("No command key: view only (the robot profile names the key file).");
   }
@@ -222,7 +273,7 @@ void LinkPanel::refresh() {
   if (const auto status = connection_->link()->robot_status()) {
     const RobotStatus& r = status->first;
     c += tr(" Robot (%1 s ago): %2 accepted, %3 refused (forged %4, replayed %5, stale %6, out of order %7, "
-            "malformed %8); dead-man stops %9; %10 m/s%11.")
+            "malformed %8, other sessions %12); dead-man stops %9; %10 m/s%11.")
              .arg(static_cast<double>(now - status->second) * 1e-9, 0, 'f', 1)
              .arg(r.accepted)
              .arg(r.refused())
@@ -233,7 +284,8 @@ void LinkPanel::refresh() {
              .arg(r.malformed)
              .arg(r.dead_man_stops)
              .arg(static_cast<double>(r.speed_mps), 0, 'f', 1)
-             .arg(r.emergency_stopped ? tr(", EMERGENCY STOPPED") : QString());
+             .arg(r.emergency_stopped ? tr(", EMERGENCY STOPPED") : QString())
+             .arg(r.other_session);
   } else {
     c += tr(" The robot sends no status: what it accepted is not known here.");
   }

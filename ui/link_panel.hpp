@@ -37,6 +37,8 @@ class LinkPanel : public QWidget {
   static bool is_drive_key(int key);  // W/A/S/D, the arrows, Esc
   void set_emergency_stop(bool on);
   bool emergency_stop() const;
+  // The window lost the keyboard: keys held may never come up, so nothing is held any more.
+  void release_drive_keys();
   QString text() const;  // what the health labels show (tests, screenshots)
   // Records everything the link receives into `folder` (a link recording) until stopped; false,
   // with the reason shown, when it cannot be created.
@@ -49,6 +51,7 @@ class LinkPanel : public QWidget {
 
  private:
   void refresh();
+  QString estop_state(std::int64_t now_ns) const;
   void send_held();
   void hold(int key, bool down);
 
@@ -60,7 +63,11 @@ class LinkPanel : public QWidget {
   QLabel* record_label_ = nullptr;
   std::shared_ptr<LinkRecorder> recorder_;
   QTimer* timer_ = nullptr;
+  // Beats the command sender from the UI thread (every 50 ms): a frozen window sends no driving
+  // command after 250 ms, and the robot's dead man stops it (kHeartbeatTimeoutNs).
+  QTimer* heartbeat_ = nullptr;
   std::set<int> held_;
+  std::int64_t estop_since_ns_ = 0;  // when the emergency stop was pressed (system clock)
 };
 
 }  // namespace terrascope::ui

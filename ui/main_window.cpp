@@ -351,6 +351,16 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* e) {
   return QMainWindow::eventFilter(watched, e);
 }
 
+void MainWindow::changeEvent(QEvent* e) {
+  // Another window took the keyboard: a key held now never comes up here, so the robot would
+  // drive on by it. (Without a window manager, as under Xvfb, no window is ever active: nothing
+  // changes.)
+  if (e->type() == QEvent::ActivationChange && !isActiveWindow() && link_panel_ != nullptr) {
+    link_panel_->release_drive_keys();
+  }
+  QMainWindow::changeEvent(e);
+}
+
 void MainWindow::end_live() {
   // The old live session and its link go before a new one binds the same ports.
   if (!connection_) return;

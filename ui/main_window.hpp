@@ -112,6 +112,7 @@ class MainWindow : public QMainWindow {
   void closeEvent(QCloseEvent* e) override;
   void keyPressEvent(QKeyEvent* e) override;
   bool eventFilter(QObject* watched, QEvent* e) override;  // drive keys, wherever the focus is
+  void changeEvent(QEvent* e) override;  // losing the keyboard releases the drive keys
 
  private:
   void build_menus();

@@ -1,16 +1,26 @@
 #include "ui/robot_connection.hpp"
 
+#include <chrono>
 #include <cstdio>
 
 #include "core/base/error.hpp"
+#include "core/link/link_epoch.hpp"
+#include "core/link/link_key.hpp"
 
 namespace terrascope::ui {
+namespace {
+
+std::int64_t system_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
 
 RobotConnection::RobotConnection(const RobotConnectionOptions& options) : options_(options) {
   RobotLinkConfig link;
   link.robot_host = options.host;
   link.ports = options.ports;
-  std::vector<std::uint8_t> key;
   if (options.simulated) {
     sim::SimRobotConfig robot;
     robot.sim.duration_s = options.sim_seconds;
@@ -18,19 +28,24 @@ RobotConnection::RobotConnection(const RobotConnectionOptions& options) : option
     robot.sim.render_cameras = options.sim_camera_rate_hz > 0.0;
     robot.drive = sim::DriveMode::kCommands;
     robot.ports = options.ports;
-    robot.command_key = key = make_command_key();  // in memory only: both ends are this process
+    robot.link_key = make_link_key();  // in memory only: both ends are this process
+    link.link_key = robot.link_key;
     robot_ = std::make_unique<sim::SimRobot>(robot);
     link.profile = robot_->profile();
     link.robot_host = "127.0.0.1";
     link.listen_host = "127.0.0.1";
-  } else if (!options.profile.empty()) {
-    link.profile = read_robot_profile(options.profile);
-  }
-  if (!options.simulated) {
+  } else {
+    if (!options.profile.empty()) link.profile = read_robot_profile(options.profile);
     std::filesystem::path key_file = options.key_file;
-    if (key_file.empty() && link.profile) key_file = link.profile->command_key_file;
-    if (!key_file.empty()) key = read_command_key(key_file);
+    if (key_file.empty() && link.profile) key_file = link.profile->key_file;
+    if (!key_file.empty()) link.link_key = read_link_key(key_file);
+    if (!options.state_file.empty()) {
+      const LinkEpoch e = next_link_epoch(options.state_file, [] { return system_now_ns(); });
+      link.operator_epoch = e.epoch;
+      if (!e.warning.empty()) std::fprintf(stderr, "terrascope: %s\n", e.warning.c_str());
+    }
   }
+  if (link.operator_epoch == 0) link.operator_epoch = link_epoch_from_clock([] { return system_now_ns(); });
   link_ = std::make_shared<RobotLink>(link);
   if (robot_) {
     robot_thread_ = std::thread([this] {
@@ -44,7 +59,18 @@ RobotConnection::RobotConnection(const RobotConnectionOptions& options) : option
       }
     });
   }
-  if (!key.empty()) commands_ = std::make_unique<CommandSender>(Endpoint{link.robot_host, options.ports.command}, key);
+  if (!link.link_key.empty()) {
+    CommandSenderConfig c;
+    c.robot = Endpoint{link.robot_host, options.ports.command};
+    c.link_key = link.link_key;
+    c.operator_epoch = link.operator_epoch;
+    c.session = [weak = std::weak_ptr<RobotLink>(link_)]() -> std::optional<RobotSession> {
+      const auto l = weak.lock();
+      return l ? l->robot_session() : std::nullopt;
+    };
+    c.heartbeat_timeout_ns = kHeartbeatTimeoutNs;  // the window's timer beats; a frozen window stops the robot
+    commands_ = std::make_unique<CommandSender>(std::move(c));
+  }
 }
 
 RobotConnection::~RobotConnection() {

@@ -21,7 +21,9 @@ struct RobotConnectionOptions {
   std::string host = "127.0.0.1";
   LinkPorts ports;
   std::filesystem::path profile;   // the robot's profile; empty: the one it sends
-  std::filesystem::path key_file;  // the command key; empty: the profile's, if it names one
+  std::filesystem::path key_file;  // the link key; empty: the profile's, if it names one
+  // Where this station keeps its epoch across restarts (link_epoch.hpp); empty: from the clock.
+  std::filesystem::path state_file;
   bool simulated = false;          // start the simulated robot on loopback (the embedded default)
   double sim_seconds = 3600.0;
   // The simulated robot's cameras (all three): rendering them is most of its work — 1.1× real
@@ -29,6 +31,10 @@ struct RobotConnectionOptions {
   // take their share.
   double sim_camera_rate_hz = 1.0;
 };
+
+// Driving commands go only while the window's timer beats this recently (CommandSender): a
+// frozen window sends none, and the robot's dead man stops it 500 ms after the last.
+inline constexpr std::int64_t kHeartbeatTimeoutNs = 250'000'000;
 
 class RobotConnection {
  public:

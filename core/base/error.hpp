@@ -41,6 +41,13 @@ class ConfigError : public Error {
   using Error::Error;
 };
 
+// A message of the robot link that does not prove the link key: a wrong tag, another robot, a
+// session the receiver does not take.
+class AuthError : public Error {
+ public:
+  using Error::Error;
+};
+
 enum class WarningKind : std::uint8_t {
   kNonFinitePoint,    // a NaN or infinite coordinate, the point is dropped
   kNonMonotonicTime,  // a timestamp that does not increase, the record is dropped

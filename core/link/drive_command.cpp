@@ -2,113 +2,103 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
-#include <openssl/crypto.h>
-#include <openssl/evp.h>
-#include <openssl/hmac.h>
-#include <openssl/rand.h>
-
-#include "core/base/error.hpp"
 #include "core/base/wire_bytes.hpp"
+#include "core/link/datagram_seal.hpp"
+#include "core/link/replay_window.hpp"
 
 namespace terrascope {
 namespace {
 
 constexpr std::array<std::uint8_t, 4> kMagic = {'T', 'S', 'D', 'C'};
-constexpr std::uint8_t kVersion = 1;
-constexpr std::size_t kSignedBytes = 32;  // everything before the MAC
-
-std::array<std::uint8_t, 32> mac_of(std::span<const std::byte> body, std::span<const std::uint8_t> key) {
-  std::array<std::uint8_t, 32> mac{};
-  unsigned int length = 0;
-  HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), reinterpret_cast<const unsigned char*>(body.data()),
-       body.size(), mac.data(), &length);
-  return mac;
-}
+constexpr std::uint8_t kVersion = 2;
+constexpr std::size_t kBodyBytes = 32;  // before the seal
+static_assert(kBodyBytes + kDatagramSealBytes == kDriveCommandBytes);
 
 }  // namespace
 
-std::vector<std::uint8_t> make_command_key() {
-  std::vector<std::uint8_t> key(32);
-  if (RAND_bytes(key.data(), static_cast<int>(key.size())) != 1) throw Error("no random bytes for a command key");
-  return key;
-}
-
-std::vector<std::uint8_t> read_command_key(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path.string() + ": cannot read the command key");
-  std::vector<std::uint8_t> key((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (key.empty()) throw ConfigError(path.string() + ": the command key file is empty");
-  return key;
-}
-
-void write_command_key(const std::filesystem::path& path, std::span<const std::uint8_t> key) {
-  {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(key.data()), static_cast<std::streamsize>(key.size()));
-    if (!out) throw IoError(path.string() + ": cannot write the command key");
+std::string_view to_string(CommandVerdict v) {
+  switch (v) {
+    case CommandVerdict::kAccepted: return "accepted";
+    case CommandVerdict::kMalformed: return "malformed";
+    case CommandVerdict::kForged: return "forged";
+    case CommandVerdict::kOtherSession: return "of another session";
+    case CommandVerdict::kReplayed: return "replayed";
+    case CommandVerdict::kOutOfOrder: return "out of order";
+    case CommandVerdict::kTooFarAhead: return "sequence too far ahead";
+    case CommandVerdict::kStale: return "stale";
   }
-  std::error_code ec;
-  std::filesystem::permissions(path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
-                               std::filesystem::perm_options::replace, ec);
+  return "?";
 }
 
-std::array<std::byte, kDriveCommandBytes> encode_drive_command(const DriveCommand& c, std::span<const std::uint8_t> key) {
-  if (key.empty()) throw ConfigError("drive command: the pre-shared key is empty");
+std::array<std::byte, kDriveCommandBytes> encode_drive_command(const DriveCommand& c, const LinkMac& mac) {
+  std::array<std::byte, kBodyBytes> body{};
+  std::memcpy(body.data(), kMagic.data(), kMagic.size());
+  body[4] = std::byte{kVersion};
+  body[5] = std::byte{c.emergency_stop ? std::uint8_t{1} : std::uint8_t{0}};
+  wire::put(body.data() + 8, c.robot_epoch);
+  wire::put(body.data() + 16, c.stamp_ns);
+  wire::put(body.data() + 24, c.linear_mps);
+  wire::put(body.data() + 28, c.angular_radps);
+  const std::vector<std::byte> sealed = seal_datagram(mac, SealedStream::kCommand, c.operator_epoch, c.sequence, body);
   std::array<std::byte, kDriveCommandBytes> out{};
-  std::memcpy(out.data(), kMagic.data(), kMagic.size());
-  out[4] = std::byte{kVersion};
-  out[5] = std::byte{c.emergency_stop ? std::uint8_t{1} : std::uint8_t{0}};
-  wire::put(out.data() + 8, c.sequence);
-  wire::put(out.data() + 16, c.stamp_ns);
-  wire::put(out.data() + 24, c.linear_mps);
-  wire::put(out.data() + 28, c.angular_radps);
-  const auto mac = mac_of(std::span(out).first(kSignedBytes), key);
-  std::memcpy(out.data() + kSignedBytes, mac.data(), mac.size());
+  std::memcpy(out.data(), sealed.data(), out.size());
   return out;
 }
 
-CommandGate::CommandGate(std::vector<std::uint8_t> key, Clock clock, CommandGateConfig config)
-    : key_(std::move(key)), clock_(std::move(clock)), config_(config) {
-  if (key_.empty()) throw ConfigError("command gate: the pre-shared key is empty");
+CommandGate::CommandGate(LinkMac mac, std::uint64_t robot_epoch, Clock clock, CommandGateConfig config)
+    : mac_(std::move(mac)), robot_epoch_(robot_epoch), clock_(std::move(clock)), config_(config) {}
+
+CommandVerdict CommandGate::refuse(CommandVerdict v) {
+  switch (v) {
+    case CommandVerdict::kMalformed: ++counts_.malformed; break;
+    case CommandVerdict::kForged: ++counts_.forged; break;
+    case CommandVerdict::kOtherSession: ++counts_.other_session; break;
+    case CommandVerdict::kReplayed: ++counts_.replayed; break;
+    case CommandVerdict::kOutOfOrder: ++counts_.out_of_order; break;
+    case CommandVerdict::kTooFarAhead: ++counts_.too_far_ahead; break;
+    case CommandVerdict::kStale: ++counts_.stale; break;
+    case CommandVerdict::kAccepted: break;
+  }
+  return v;
 }
 
 CommandVerdict CommandGate::accept(std::span<const std::byte> d) {
   if (d.size() != kDriveCommandBytes || std::memcmp(d.data(), kMagic.data(), kMagic.size()) != 0 ||
       d[4] != std::byte{kVersion}) {
-    ++counts_.malformed;
-    return CommandVerdict::kMalformed;
+    return refuse(CommandVerdict::kMalformed);
   }
-  const auto mac = mac_of(d.first(kSignedBytes), key_);
-  if (CRYPTO_memcmp(mac.data(), d.data() + kSignedBytes, mac.size()) != 0) {
-    ++counts_.forged;
-    return CommandVerdict::kForged;
+  const std::byte* seal = d.data() + kBodyBytes;
+  const std::array<std::byte, 1> which = {static_cast<std::byte>(SealedStream::kCommand)};
+  if (!mac_.verify({which, std::span<const std::byte>(seal, 16), d.first(kBodyBytes)},
+                   std::span(seal + 16, kLinkTagBytes))) {
+    return refuse(CommandVerdict::kForged);
   }
   DriveCommand c;
   c.emergency_stop = (std::to_integer<std::uint8_t>(d[5]) & 1U) != 0;
-  c.sequence = wire::get<std::uint64_t>(d.data() + 8);
+  c.robot_epoch = wire::get<std::uint64_t>(d.data() + 8);
   c.stamp_ns = wire::get<std::int64_t>(d.data() + 16);
   c.linear_mps = wire::get<float>(d.data() + 24);
   c.angular_radps = wire::get<float>(d.data() + 28);
+  c.operator_epoch = wire::get<std::uint64_t>(seal);
+  c.sequence = wire::get<std::uint64_t>(seal + 8);
+  // Another session: captured before the robot restarted, or sent by an operator since replaced.
+  if (c.robot_epoch != robot_epoch_ || (last_ && c.operator_epoch < last_->operator_epoch)) {
+    return refuse(CommandVerdict::kOtherSession);
+  }
   if (!std::isfinite(c.linear_mps) || !std::isfinite(c.angular_radps)) {  // authentic, but nothing to drive by
-    ++counts_.malformed;
-    return CommandVerdict::kMalformed;
+    return refuse(CommandVerdict::kMalformed);
   }
-  if (last_ && c.sequence == last_->sequence) {
-    ++counts_.replayed;
-    return CommandVerdict::kReplayed;
-  }
-  if (last_ && c.sequence < last_->sequence) {
-    ++counts_.out_of_order;
-    return CommandVerdict::kOutOfOrder;
+  // A newer session of the operator starts its sequence again.
+  const std::uint64_t last = last_ && last_->operator_epoch == c.operator_epoch ? last_->sequence : 0;
+  if (c.sequence == last) return refuse(CommandVerdict::kReplayed);
+  if (c.sequence < last) return refuse(CommandVerdict::kOutOfOrder);
+  if (c.sequence > kMaxLinkCounter || c.sequence - last > kMaxCounterAdvance) {
+    return refuse(CommandVerdict::kTooFarAhead);
   }
   const std::int64_t now = clock_();
-  const std::int64_t age = now - c.stamp_ns;
-  if (age > config_.max_age_ns || age < -config_.max_age_ns) {
-    ++counts_.stale;
-    return CommandVerdict::kStale;
+  if (!wire::stamp_in_range(c.stamp_ns) || c.stamp_ns - now > config_.max_age_ns || now - c.stamp_ns > config_.max_age_ns) {
+    return refuse(CommandVerdict::kStale);
   }
   last_ = c;
   last_valid_at_ns_ = now;

@@ -1,44 +1,50 @@
 #pragma once
 // The command channel's datagram (docs/command-channel.md): a drive command (linear and angular
-// velocity, emergency stop) with a sequence number, a timestamp and an HMAC-SHA256 over a
-// pre-shared key. The robot side keeps a CommandGate: it accepts only authentic, fresh,
-// in-order commands, counts every refusal by its reason, and says when the vehicle must stop —
-// an emergency stop, or no valid command for the dead-man time (500 ms). Time comes from an
-// injected clock.
+// velocity, emergency stop) for one session of one robot, sealed by the operator
+// (datagram_seal.hpp: its epoch, a counter, the operator → robot tag). The robot side keeps a
+// CommandGate: it accepts only authentic commands for its own session, from the operator's
+// latest session, in order and fresh; it counts every refusal by its reason, and says when the
+// vehicle must stop — an emergency stop, or no valid command for the dead-man time (500 ms).
+// Time comes from an injected clock.
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <filesystem>
 #include <functional>
 #include <optional>
 #include <span>
-#include <vector>
+#include <string_view>
+
+#include "core/link/link_mac.hpp"
 
 namespace terrascope {
 
-inline constexpr std::size_t kDriveCommandBytes = 64;
+inline constexpr std::size_t kDriveCommandBytes = 80;
 
 struct DriveCommand {
-  std::uint64_t sequence = 0;  // strictly increasing per sender
-  std::int64_t stamp_ns = 0;   // the sender's clock (Unix epoch, ns)
-  float linear_mps = 0.0F;     // forward speed
-  float angular_radps = 0.0F;  // yaw rate, counter-clockwise positive
+  std::uint64_t robot_epoch = 0;     // the robot's session the command is for (its handshake gave it)
+  std::uint64_t operator_epoch = 0;  // the sender's session
+  std::uint64_t sequence = 0;        // from 1 in each robot session, +1 per command
+  std::int64_t stamp_ns = 0;         // the sender's clock (Unix epoch, ns)
+  float linear_mps = 0.0F;           // forward speed
+  float angular_radps = 0.0F;        // yaw rate, counter-clockwise positive
   bool emergency_stop = false;
 };
 
-// 32 random bytes from OpenSSL's generator, for a new robot.
-std::vector<std::uint8_t> make_command_key();
-// The key file holds the raw key bytes. Reading throws IoError (naming the file) when it cannot
-// be read and ConfigError when it is empty; writing creates it readable by its owner only.
-std::vector<std::uint8_t> read_command_key(const std::filesystem::path& path);
-void write_command_key(const std::filesystem::path& path, std::span<const std::uint8_t> key);
+// `mac` is the operator → robot direction of the robot's link key.
+std::array<std::byte, kDriveCommandBytes> encode_drive_command(const DriveCommand& command, const LinkMac& mac);
 
-// Throws ConfigError when the key is empty.
-std::array<std::byte, kDriveCommandBytes> encode_drive_command(const DriveCommand& command,
-                                                               std::span<const std::uint8_t> key);
-
-enum class CommandVerdict : std::uint8_t { kAccepted, kMalformed, kForged, kReplayed, kOutOfOrder, kStale };
+enum class CommandVerdict : std::uint8_t {
+  kAccepted,
+  kMalformed,     // not 80 bytes, not the magic or version, or (authentic) a velocity that is not finite
+  kForged,        // the tag does not verify: another key, another robot, the other direction, altered
+  kOtherSession,  // authentic, for another session of the robot or from an older session of the operator
+  kReplayed,      // the last accepted sequence again
+  kOutOfOrder,    // a sequence below the last accepted
+  kTooFarAhead,   // a sequence more than 2^24 beyond the last accepted (or beyond 2^62)
+  kStale,         // stamped more than 250 ms away from the robot's clock
+};
+std::string_view to_string(CommandVerdict verdict);
 
 struct CommandGateConfig {
   std::int64_t max_age_ns = 250'000'000;    // older (or this far in the future) is stale
@@ -46,14 +52,15 @@ struct CommandGateConfig {
 };
 
 struct CommandGateCounts {
-  std::size_t accepted = 0, malformed = 0, forged = 0, replayed = 0, out_of_order = 0, stale = 0;
+  std::size_t accepted = 0, malformed = 0, forged = 0, other_session = 0, replayed = 0, out_of_order = 0,
+              too_far_ahead = 0, stale = 0;
 };
 
 class CommandGate {
  public:
   using Clock = std::function<std::int64_t()>;
-  // Throws ConfigError when the key is empty.
-  CommandGate(std::vector<std::uint8_t> key, Clock clock, CommandGateConfig config = {});
+  // `mac`: the operator → robot direction of the link key; `robot_epoch`: this robot's session.
+  CommandGate(LinkMac mac, std::uint64_t robot_epoch, Clock clock, CommandGateConfig config = {});
 
   CommandVerdict accept(std::span<const std::byte> datagram);
   // The command to drive by now: nothing (stop) before the first valid command, after an
@@ -61,9 +68,13 @@ class CommandGate {
   std::optional<DriveCommand> current() const;
   const CommandGateCounts& counts() const { return counts_; }
   bool emergency_stopped() const { return last_ && last_->emergency_stop; }
+  std::uint64_t robot_epoch() const { return robot_epoch_; }
 
  private:
-  std::vector<std::uint8_t> key_;
+  CommandVerdict refuse(CommandVerdict verdict);
+
+  LinkMac mac_;
+  std::uint64_t robot_epoch_;
   Clock clock_;
   CommandGateConfig config_;
   CommandGateCounts counts_;

@@ -40,8 +40,31 @@ struct StreamHealth {
   }
 };
 
+// What the link refused for not being what the robot sent (docs/link-security.md), and whether
+// what it takes is authenticated at all.
+struct LinkTrust {
+  bool authenticated = false;           // the stream's handshake proved the link key on the connection now
+  bool unauthenticated_sensor = false;  // the LiDAR is a bare sensor: its packets cannot be signed
+  std::string robot;                    // the robot's name, as its handshake proved it
+  std::uint64_t robot_epoch = 0;        // its session now (0: none yet)
+  std::size_t forged = 0;               // UDP datagrams whose tag did not verify (or too short to carry one)
+  std::size_t replayed = 0;             // authentic datagrams taken before, or of another session of the robot
+  std::size_t too_far_ahead = 0;        // authentic, with a counter the robot cannot have reached
+  std::size_t before_session = 0;       // authentic, before the stream's handshake named the robot's session
+  std::size_t foreign_sender = 0;       // datagrams from an address that is not the robot's (or the sensor's)
+  std::size_t stale = 0;                // authentic, stamped outside the window around their receive time
+  std::size_t handshakes_failed = 0;    // stream connections whose robot did not prove the key
+  std::size_t frames_forged = 0;        // stream frames whose tag did not verify (the connection dropped)
+  std::size_t images_dropped = 0;       // decoded images over the memory budget
+  std::size_t thread_faults = 0;        // errors caught at a receiving thread's root (it went on)
+  std::size_t refused() const {
+    return forged + replayed + too_far_ahead + before_session + foreign_sender + stale + frames_forged;
+  }
+};
+
 struct LinkHealth {
   StreamHealth lidar, position, nav, camera;
+  LinkTrust trust;
   bool stream_connected = false;   // the TCP stream (profile, cameras)
   std::size_t stream_connects = 0;  // connections made, the first included
   std::string last_error;           // the link's latest problem, for the status line

@@ -27,12 +27,15 @@ LinkRecorder::LinkRecorder(const std::filesystem::path& folder, const std::optio
   std::filesystem::create_directories(folder, ec);
   if (ec) throw IoError(folder.string() + ": cannot create the recording folder: " + ec.message());
   if (profile) {
-    write_robot_profile(*profile, folder / kProfile);
+    RobotProfile shared = *profile;
+    shared.key_file.clear();  // a recording is shared; where this station keeps its key is not
+    write_robot_profile(shared, folder / kProfile);
     profile_written_ = true;
   }
   pcap_.emplace(folder / kPcap);
   stream_.open(folder / kStream, std::ios::binary | std::ios::trunc);
   if (!stream_) throw IoError((folder / kStream).string() + ": cannot create");
+  writer_ = std::thread([this] { write_loop(); });
 }
 
 LinkRecorder::~LinkRecorder() {
@@ -43,45 +46,93 @@ LinkRecorder::~LinkRecorder() {
   }
 }
 
+void LinkRecorder::enqueue(Item item) {
+  {
+    const std::lock_guard lock(mutex_);
+    if (closing_ || !error_.empty()) return;
+    if (queued_bytes_ + item.bytes.size() > kMaxQueuedBytes) {
+      ++dropped_;
+      return;
+    }
+    queued_bytes_ += item.bytes.size();
+    queue_.push_back(std::move(item));
+  }
+  wake_.notify_one();
+}
+
 void LinkRecorder::datagram(std::uint16_t port, std::int64_t receive_ns, std::span<const std::byte> payload) {
-  const std::lock_guard lock(mutex_);
-  if (!pcap_ || !error_.empty()) return;
-  try {
-    pcap_->write_udp(receive_ns, port, port, payload);
-    ++datagrams_;
-  } catch (const Error& e) {
-    error_ = e.what();  // a full disk: stop recording, keep what is there
+  enqueue(Item{false, port, receive_ns, StreamFrameType::kProfile, std::vector<std::byte>(payload.begin(), payload.end())});
+}
+
+void LinkRecorder::frame(const StreamFrame& f) { enqueue(Item{true, 0, 0, f.type, f.payload}); }
+
+void LinkRecorder::write_loop() {
+  for (;;) {
+    Item item;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // closing, everything written
+      item = std::move(queue_.front());
+      queue_.pop_front();
+      queued_bytes_ -= item.bytes.size();
+      if (!error_.empty()) continue;  // a full disk: the rest is not written
+    }
+    write(item);
   }
 }
 
-void LinkRecorder::frame(const StreamFrame& f) {
-  const std::lock_guard lock(mutex_);
-  if (!stream_.is_open() || !error_.empty()) return;
-  if (f.type == StreamFrameType::kProfile && !profile_written_) {
-    std::ofstream out(folder_ / kProfile, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(f.payload.data()), static_cast<std::streamsize>(f.payload.size()));
-    if (!out) error_ = (folder_ / kProfile).string() + ": cannot write";
-    profile_written_ = true;
+void LinkRecorder::write(const Item& item) {
+  std::string error;
+  if (!item.is_frame) {
+    try {
+      pcap_->write_udp(item.receive_ns, item.port, item.port, item.bytes);
+    } catch (const Error& e) {
+      error = e.what();  // a full disk: stop recording, keep what is there
+    }
+  } else {
+    if (item.type == StreamFrameType::kProfile && !profile_written_) {
+      std::ofstream out(folder_ / kProfile, std::ios::binary | std::ios::trunc);
+      out.write(reinterpret_cast<const char*>(item.bytes.data()), static_cast<std::streamsize>(item.bytes.size()));
+      if (!out) error = (folder_ / kProfile).string() + ": cannot write";
+      profile_written_ = true;
+    }
+    const std::vector<std::byte> bytes = encode_stream_frame(item.type, item.bytes);
+    stream_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!stream_ && error.empty()) error = (folder_ / kStream).string() + ": cannot write (disk full?)";
   }
-  const std::vector<std::byte> bytes = encode_stream_frame(f.type, f.payload);
-  stream_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!stream_) error_ = (folder_ / kStream).string() + ": cannot write (disk full?)";
-  ++frames_;
+  const std::lock_guard lock(mutex_);
+  if (!error.empty()) {
+    if (error_.empty()) error_ = error;
+    return;
+  }
+  ++(item.is_frame ? frames_ : datagrams_);
 }
 
 void LinkRecorder::close() {
-  const std::lock_guard lock(mutex_);
+  {
+    const std::lock_guard lock(mutex_);
+    closing_ = true;
+  }
+  wake_.notify_all();
+  if (writer_.joinable()) writer_.join();
+  std::string error;
   if (pcap_) {
     try {
       pcap_->close();
     } catch (const Error& e) {
-      if (error_.empty()) error_ = e.what();
+      error = e.what();
     }
     pcap_.reset();
   }
   if (stream_.is_open()) {
     stream_.close();
-    if (!stream_ && error_.empty()) error_ = (folder_ / kStream).string() + ": cannot write (disk full?)";
+    if (!stream_ && error.empty()) error = (folder_ / kStream).string() + ": cannot write (disk full?)";
+  }
+  const std::lock_guard lock(mutex_);
+  if (error_.empty()) error_ = error;
+  if (error_.empty() && dropped_ > 0) {
+    error_ = std::to_string(dropped_) + " datagrams and frames not recorded: the disk fell behind the link";
   }
   if (!error_.empty()) throw IoError("recording " + folder_.string() + ": " + error_);
 }
@@ -94,6 +145,11 @@ std::size_t LinkRecorder::datagrams() const {
 std::size_t LinkRecorder::frames() const {
   const std::lock_guard lock(mutex_);
   return frames_;
+}
+
+std::size_t LinkRecorder::dropped() const {
+  const std::lock_guard lock(mutex_);
+  return dropped_;
 }
 
 // One pass over a recording: datagrams and camera frames merged in time order into the assembler.

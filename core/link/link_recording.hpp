@@ -10,7 +10,9 @@
 // back as a log: the same assembler as live, fed at the receive times, so a recording maps as
 // the live session did.
 
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -18,6 +20,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/sensors/batch_source.hpp"
@@ -31,31 +34,56 @@ namespace terrascope {
 // True when `folder` holds a link recording (its profile.toml and link.pcap).
 bool is_link_recording(const std::filesystem::path& folder);
 
+// Writes on a thread of its own: datagram() and frame() only queue what they are given, so the
+// link's receiving threads never wait for the disk. At most kMaxQueuedBytes wait; beyond that
+// (a disk slower than the link) what comes is not recorded, counted, and named by close().
 class LinkRecorder {
  public:
+  static constexpr std::size_t kMaxQueuedBytes = 64U << 20;
+
   // Creates the folder and its files; IoError when it cannot. Without a profile, profile.toml
-  // is written from the first profile frame recorded.
+  // is written from the first profile frame recorded. The profile written never names a key file.
   LinkRecorder(const std::filesystem::path& folder, const std::optional<RobotProfile>& profile);
   ~LinkRecorder();
+  LinkRecorder(const LinkRecorder&) = delete;
+  LinkRecorder& operator=(const LinkRecorder&) = delete;
 
   void datagram(std::uint16_t port, std::int64_t receive_ns, std::span<const std::byte> payload);
   void frame(const StreamFrame& frame);
-  // Flushes and closes; IoError when the data did not reach the disk (a full disk: what was
-  // written before stays readable).
+  // Writes what is queued, flushes and closes; IoError when the data did not reach the disk (a
+  // full disk: what was written before stays readable) or some could not be queued.
   void close();
 
-  std::size_t datagrams() const;
+  std::size_t datagrams() const;  // written
   std::size_t frames() const;
+  std::size_t dropped() const;    // not queued: the disk fell behind
   const std::filesystem::path& folder() const { return folder_; }
 
  private:
+  struct Item {
+    bool is_frame = false;
+    std::uint16_t port = 0;
+    std::int64_t receive_ns = 0;
+    StreamFrameType type = StreamFrameType::kProfile;
+    std::vector<std::byte> bytes;
+  };
+  void enqueue(Item item);
+  void write_loop();
+  void write(const Item& item);  // on the writer thread
+
   std::filesystem::path folder_;
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;  // guards the queue and the counts
+  std::condition_variable wake_;
+  std::deque<Item> queue_;
+  std::size_t queued_bytes_ = 0;
+  bool closing_ = false;
+  std::size_t frames_ = 0, datagrams_ = 0, dropped_ = 0;
+  std::string error_;  // the first write error, thrown by close()
+  // The writer thread's alone.
   std::optional<PcapWriter> pcap_;
   std::ofstream stream_;
-  std::size_t frames_ = 0, datagrams_ = 0;
   bool profile_written_ = false;
-  std::string error_;  // the first write error, thrown by close()
+  std::thread writer_;
 };
 
 class LinkRecordingSource final : public BatchSource {

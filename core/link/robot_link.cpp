@@ -1,8 +1,13 @@
 #include "core/link/robot_link.hpp"
 
-#include "core/link/camera_jpeg.hpp"
+#include <cstdio>
+#include <cstring>
 
+#include "core/base/wire_bytes.hpp"
+#include "core/link/camera_jpeg.hpp"
+#include "core/link/link_epoch.hpp"
 #include "core/link/robot_stream.hpp"
+#include "core/link/stream_session.hpp"
 #include "core/link/tcp_socket.hpp"
 
 namespace terrascope {
@@ -13,6 +18,8 @@ std::int64_t system_now_ns() {
       .count();
 }
 
+constexpr std::size_t kMaxImagesWaiting = 64;
+
 }  // namespace
 
 RobotLink::RobotLink(RobotLinkConfig config)
@@ -20,17 +27,31 @@ RobotLink::RobotLink(RobotLinkConfig config)
       assembler_(config_.assembler),
       batches_(config_.max_batches_waiting, OverflowPolicy::kDropOldest) {
   if (!config_.clock) config_.clock = system_now_ns;
+  if (config_.operator_epoch == 0) config_.operator_epoch = link_epoch_from_clock(config_.clock);
+  const bool bare_sensor = config_.profile && !config_.profile->sensor_host.empty();
+  if (config_.link_key.empty() && !bare_sensor) {
+    throw ConfigError("robot link: no link key, and no bare sensor's address in the profile ([lidar] sensor_address): "
+                      "nothing could be authenticated");
+  }
   if (config_.profile) set_profile(*config_.profile);
-  const std::pair<std::uint16_t, Kind> streams[] = {
-      {config_.ports.lidar, Kind::kLidar}, {config_.ports.position, Kind::kPosition}, {config_.ports.nav, Kind::kNav}};
-  for (const auto& [port, kind] : streams) {
-    sockets_.push_back(std::make_unique<UdpSocket>(Endpoint{config_.listen_host, port}, config_.receive_buffer_bytes));
+  if (config_.listen_host.empty()) config_.listen_host = local_address_towards(config_.robot_host);
+  trust_.unauthenticated_sensor = bare_sensor;
+  const UdpSender robot = sender_of(Endpoint{config_.robot_host, 0});
+  const UdpSender sensor = bare_sensor ? sender_of(Endpoint{config_.profile->sensor_host, 0}) : robot;
+  const bool keyed = !config_.link_key.empty();
+  const auto add = [&](Kind kind, std::uint16_t port, SealedStream sealed, bool bare) {
+    auto s = std::make_unique<UdpStream>(UdpStream{kind, port, sealed, bare, bare ? sensor : robot, nullptr, std::nullopt, 0});
+    s->socket = std::make_unique<UdpSocket>(Endpoint{config_.listen_host, port}, config_.receive_buffer_bytes);
+    streams_.push_back(std::move(s));
+  };
+  add(Kind::kLidar, config_.ports.lidar, SealedStream::kLidar, bare_sensor);
+  add(Kind::kPosition, config_.ports.position, SealedStream::kPosition, bare_sensor);
+  if (keyed) add(Kind::kNav, config_.ports.nav, SealedStream::kNav, false);
+  for (auto& s : streams_) {
+    threads_.emplace_back([this, stream = s.get()] { guarded("UDP receive", [&] { receive_udp(*stream); }); });
   }
-  for (std::size_t i = 0; i < sockets_.size(); ++i) {
-    threads_.emplace_back([this, i, s = streams[i]] { receive_udp(*sockets_[i], s.first, s.second); });
-  }
-  threads_.emplace_back([this] { receive_stream(); });
-  threads_.emplace_back([this] { assemble(); });
+  if (keyed) threads_.emplace_back([this] { guarded("robot stream", [&] { receive_stream(); }); });
+  threads_.emplace_back([this] { guarded("batch assembly", [&] { assemble(); }); });
 }
 
 RobotLink::~RobotLink() { stop(); }
@@ -42,6 +63,28 @@ void RobotLink::stop() {
   for (std::thread& t : threads_) t.join();
 }
 
+void RobotLink::guarded(const char* what, const std::function<void()>& loop) {
+  while (!stop_.load()) {
+    std::string why;
+    try {
+      loop();
+      return;
+    } catch (const std::exception& e) {
+      why = e.what();
+    } catch (...) {
+      why = "an exception of unknown type";
+    }
+    {
+      const std::lock_guard lock(mutex_);
+      ++trust_.thread_faults;
+      last_error_ = std::string(what) + ": " + why + " (caught; it goes on)";
+    }
+    std::fprintf(stderr, "terrascope: robot link, %s: %s (caught; it goes on)\n", what, why.c_str());
+    std::unique_lock lock(mutex_);
+    wake_.wait_for(lock, std::chrono::milliseconds(100), [&] { return stop_.load(); });
+  }
+}
+
 void RobotLink::set_profile(RobotProfile profile) {
   rig_ = std::make_shared<const RigCalibration>(profile.rig());
   profile_ = std::move(profile);
@@ -49,13 +92,69 @@ void RobotLink::set_profile(RobotProfile profile) {
   assembler_.set_rig(rig_);
 }
 
-void RobotLink::receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind) {
+bool RobotLink::stamp_in_window(std::int64_t stamp_ns, std::int64_t receive_ns) const {
+  if (!wire::stamp_in_range(stamp_ns)) return false;
+  return stamp_ns >= receive_ns - config_.max_data_age_ns && stamp_ns <= receive_ns + config_.max_data_lead_ns;
+}
+
+// Whether a datagram is taken: from the right address, sealed by the robot for its session and
+// never taken before (a bare sensor's as it is), stamped within the window. Its message moves to
+// the front of d.bytes.
+bool RobotLink::take_datagram(UdpStream& stream, Datagram& d, const UdpSender& from) {
+  if (!from.same_host(stream.sender)) {
+    const std::lock_guard lock(mutex_);
+    ++trust_.foreign_sender;
+    return false;
+  }
+  if (!stream.bare) {
+    if (const std::uint64_t session = session_.load(); session != stream.session) {
+      const std::lock_guard lock(mutex_);  // a handshake since: the robot's name and epoch
+      if (!stream.gate || stream.gate->robot() != robot_mac_->robot()) stream.gate.emplace(*robot_mac_, stream.sealed);
+      stream.gate->set_epoch(robot_epoch_.load());
+      stream.session = session_.load();
+    }
+    if (!stream.gate) {  // no handshake yet: neither the robot's name nor its session is known
+      const std::lock_guard lock(mutex_);
+      ++trust_.before_session;
+      return false;
+    }
+    DatagramVerdict verdict = DatagramVerdict::kAccepted;
+    const auto message = stream.gate->open(std::span(d.bytes).first(d.size), verdict);
+    if (!message) {
+      const std::lock_guard lock(mutex_);
+      switch (verdict) {
+        case DatagramVerdict::kMalformed:
+        case DatagramVerdict::kForged: ++trust_.forged; break;
+        case DatagramVerdict::kOtherSession:
+        case DatagramVerdict::kReplayed: ++trust_.replayed; break;
+        case DatagramVerdict::kTooFarAhead: ++trust_.too_far_ahead; break;
+        case DatagramVerdict::kNoSession: ++trust_.before_session; break;
+        case DatagramVerdict::kAccepted: break;
+      }
+      return false;
+    }
+    d.size = static_cast<std::uint16_t>(message->size());  // it starts at d.bytes already
+  }
+  if (stream.kind == Kind::kNav && d.size >= 24) {
+    std::int64_t stamp = 0;
+    std::memcpy(&stamp, d.bytes.data() + 16, sizeof stamp);
+    if (!stamp_in_window(stamp, d.receive_ns)) {
+      const std::lock_guard lock(mutex_);
+      ++trust_.stale;
+      return false;
+    }
+  }
+  return true;
+}
+
+void RobotLink::receive_udp(UdpStream& stream) {
   Datagram d;
-  d.kind = kind;
+  d.kind = stream.kind;
+  UdpSender from;
   while (!stop_.load()) {
     std::optional<std::size_t> n;
     try {
-      n = socket.receive(d.bytes, std::chrono::milliseconds(100));
+      n = stream.socket->receive(d.bytes, std::chrono::milliseconds(100), &from);
     } catch (const IoError& e) {
       const std::lock_guard lock(mutex_);
       last_error_ = e.what();
@@ -64,7 +163,8 @@ void RobotLink::receive_udp(UdpSocket& socket, std::uint16_t port, Kind kind) {
     if (!n) continue;
     d.receive_ns = now();
     d.size = static_cast<std::uint16_t>(*n);
-    if (const auto recorder = this->recorder()) recorder->datagram(port, d.receive_ns, std::span(d.bytes).first(*n));
+    if (!take_datagram(stream, d, from)) continue;
+    if (const auto recorder = this->recorder()) recorder->datagram(stream.port, d.receive_ns, std::span(d.bytes).first(d.size));
     {
       const std::lock_guard lock(mutex_);
       if (datagrams_.size() >= config_.max_datagrams_waiting) {
@@ -85,53 +185,103 @@ void RobotLink::receive_stream() {
     try {
       connection = TcpConnection::connect(robot, std::chrono::milliseconds(1000));
     } catch (const IoError& e) {
-      stream_dropped(e);
+      stream_dropped(std::string("robot stream: ") + e.what());
       continue;
-    }
-    {
-      const std::lock_guard lock(mutex_);
-      stream_connected_ = true;
-      ++stream_connects_;
     }
     try {
       read_stream(*connection, robot, buffer);
-    } catch (const Error& e) {  // IoError, ParseError, ConfigError: drop the connection, make it again
-      stream_dropped(e);
+    } catch (const Error& e) {  // IoError, ParseError, AuthError, ConfigError: drop the connection, make it again
+      stream_dropped(std::string("robot stream: ") + e.what());
       continue;
     }
     const std::lock_guard lock(mutex_);
     stream_connected_ = false;
+    trust_.authenticated = false;
   }
 }
 
-void RobotLink::stream_dropped(const Error& e) {
-  {
-    const std::lock_guard lock(mutex_);
-    last_error_ = std::string("robot stream: ") + e.what();
-    stream_connected_ = false;
-  }
+void RobotLink::stream_dropped(const std::string& why) {
   std::unique_lock lock(mutex_);
+  last_error_ = why;
+  stream_connected_ = false;
+  trust_.authenticated = false;
   wake_.wait_for(lock, config_.reconnect_period, [&] { return stop_.load(); });
 }
 
 void RobotLink::read_stream(TcpConnection& connection, const Endpoint& robot, std::span<std::byte> buffer) {
-  RobotStreamReader reader;
+  RobotStreamReader reader(RobotStreamReader::Mode::kLink);
+  std::string pinned;  // the robot's name: the profile's, or the first handshake's
+  {
+    const std::lock_guard lock(mutex_);
+    if (profile_) pinned = profile_->name;
+  }
+  OperatorHandshake handshake(config_.link_key, pinned, config_.operator_epoch);
+  std::optional<StreamSealer> frames;
+  const auto handshake_failed = [&] {
+    const std::lock_guard lock(mutex_);
+    ++trust_.handshakes_failed;
+  };
+  connection.write_all(handshake.hello(), std::chrono::milliseconds(1000));
+  const auto deadline = std::chrono::steady_clock::now() + config_.handshake_timeout;
   while (!stop_.load()) {
     const std::optional<std::size_t> n = connection.read(buffer, std::chrono::milliseconds(100));
-    if (!n) throw IoError(robot.text() + ": the robot closed the stream");
+    if (!n) {
+      if (!frames) handshake_failed();
+      throw IoError(robot.text() + ": the robot closed the stream");
+    }
+    if (!frames && std::chrono::steady_clock::now() > deadline) {
+      handshake_failed();
+      throw IoError(robot.text() + ": no welcome within the handshake's time: not our robot, or not answering");
+    }
     if (*n == 0) continue;
     const std::int64_t t = now();
     reader.feed(buffer.first(*n));
-    while (std::optional<StreamFrame> frame = reader.next()) {
-      if (const auto recorder = this->recorder()) recorder->frame(*frame);
-      if (frame->type == StreamFrameType::kProfile) {
-        take_profile(*frame, robot);
-      } else if (frame->type == StreamFrameType::kStatus) {
-        take_status(*frame, t, robot);
-      } else {
-        take_camera(*frame, t, robot);
-      }
+    if (!frames && reader.buffered_bytes() > 4096) {
+      handshake_failed();
+      throw ParseError(robot.text() + ": more than a welcome before the handshake");
     }
+    while (std::optional<StreamFrame> frame = reader.next()) {
+      if (!frames) {
+        std::vector<std::byte> auth;
+        try {
+          auth = handshake.on_welcome(*frame);
+        } catch (const Error&) {
+          handshake_failed();
+          throw;
+        }
+        connection.write_all(auth, std::chrono::milliseconds(1000));
+        frames = handshake.robot_frames();
+        reader.expect_tags();
+        const std::lock_guard lock(mutex_);
+        robot_mac_ = handshake.keys().robot_to_operator;
+        robot_epoch_.store(handshake.transcript().robot_epoch);
+        session_.fetch_add(1);
+        trust_.authenticated = true;
+        trust_.robot = handshake.robot_name();
+        trust_.robot_epoch = handshake.transcript().robot_epoch;
+        stream_connected_ = true;
+        ++stream_connects_;
+        continue;
+      }
+      try {
+        frames->open(*frame);
+      } catch (const AuthError&) {
+        const std::lock_guard lock(mutex_);
+        ++trust_.frames_forged;
+        throw;
+      }
+      take_frame(*frame, t, robot);
+    }
+  }
+}
+
+void RobotLink::take_frame(const StreamFrame& frame, std::int64_t receive_ns, const Endpoint& robot) {
+  if (const auto recorder = this->recorder()) recorder->frame(frame);
+  switch (frame.type) {
+    case StreamFrameType::kProfile: take_profile(frame, robot); break;
+    case StreamFrameType::kStatus: take_status(frame, receive_ns, robot); break;
+    case StreamFrameType::kCameraJpeg: take_camera(frame, receive_ns, robot); break;
+    default: throw ParseError(robot.text() + ": a handshake frame after the handshake");
   }
 }
 
@@ -143,7 +293,13 @@ void RobotLink::take_profile(const StreamFrame& frame, const Endpoint& robot) {
   if (config_.profile) return;  // the operator's own profile wins
   const std::string_view text(reinterpret_cast<const char*>(frame.payload.data()), frame.payload.size());
   RobotProfile p = parse_robot_profile(text, "the robot's profile (" + robot.text() + ")");
+  p.key_file.clear();  // a robot's word on where the operator keeps its key is not taken
+  p.sensor_host.clear();
   const std::lock_guard lock(mutex_);
+  if (p.name != trust_.robot) {
+    throw AuthError(robot.text() + ": the profile names robot \"" + p.name + "\", the handshake proved \"" +
+                    trust_.robot + "\"");
+  }
   set_profile(std::move(p));
 }
 
@@ -161,6 +317,11 @@ void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, c
   c.bytes = frame.payload.size();
   Diagnostics diag;
   std::optional<CameraFrame> f = decode_camera_frame(frame.payload, diag, robot.text());
+  if (f && !stamp_in_window(f->stamp_ns, receive_ns)) {
+    const std::lock_guard lock(mutex_);
+    ++trust_.stale;
+    return;
+  }
   if (f) {
     c.image.camera_index = f->camera_index;
     c.image.stamp_ns = f->stamp_ns;
@@ -177,11 +338,23 @@ void RobotLink::take_camera(const StreamFrame& frame, std::int64_t receive_ns, c
     }
   }
   c.malformed = !f || c.image.bgr.empty();
+  const std::size_t decoded = c.image.bgr.total() * c.image.bgr.elemSize();
   {
     const std::lock_guard lock(mutex_);
     stream_diagnostics_.merge(diag);
+    // The assembler is far behind: the oldest images go, within the count and the memory budget.
+    while (!cameras_.empty() &&
+           (cameras_.size() >= kMaxImagesWaiting || camera_bytes_ + decoded > config_.max_image_bytes)) {
+      camera_bytes_ -= cameras_.front().image.bgr.total() * cameras_.front().image.bgr.elemSize();
+      cameras_.pop_front();
+      ++trust_.images_dropped;
+    }
+    if (decoded > config_.max_image_bytes) {
+      ++trust_.images_dropped;
+      return;
+    }
+    camera_bytes_ += decoded;
     cameras_.push_back(std::move(c));
-    while (cameras_.size() > 64) cameras_.pop_front();  // the assembler is far behind
   }
   wake_.notify_one();
 }
@@ -196,6 +369,7 @@ void RobotLink::assemble() {
                      [&] { return stop_.load() || !datagrams_.empty() || !cameras_.empty(); });
       datagrams.swap(datagrams_);
       cameras.swap(cameras_);
+      camera_bytes_ = 0;
     }
     std::vector<SensorBatch> ready;
     {
@@ -262,12 +436,19 @@ LinkHealth RobotLink::health() const {
   h.batches = batches_out_;
   h.batches_dropped = batches_.dropped();
   h.datagrams_dropped = datagrams_dropped_;
+  h.trust = trust_;
   return h;
 }
 
 std::optional<RobotProfile> RobotLink::profile() const {
   const std::lock_guard lock(mutex_);
   return profile_;
+}
+
+std::optional<RobotSession> RobotLink::robot_session() const {
+  const std::lock_guard lock(mutex_);
+  if (trust_.robot_epoch == 0) return std::nullopt;
+  return RobotSession{trust_.robot, trust_.robot_epoch};
 }
 
 std::optional<std::pair<RobotStatus, std::int64_t>> RobotLink::robot_status() const {

@@ -49,9 +49,10 @@ class Reader {
   std::uint16_t port(const toml::table& t, const std::string& key, std::uint16_t fallback) const {
     const toml::node* n = t.get(key);
     if (n == nullptr) return fallback;
-    const auto v = n->value<std::int64_t>();
-    if (!v || *v < 1 || *v > 65535) fail(n, "link." + key, "not a port (1–65535)");
-    return static_cast<std::uint16_t>(*v);
+    // An integer node only: toml++ converts a float to an integer without a range check.
+    const toml::value<std::int64_t>* v = n->as_integer();
+    if (v == nullptr || v->get() < 1 || v->get() > 65535) fail(n, "link." + key, "not a port (1–65535)");
+    return static_cast<std::uint16_t>(v->get());
   }
 
   template <int N>
@@ -127,6 +128,7 @@ RobotProfile parse_robot_profile(std::string_view text, const std::string& origi
   RobotProfile p;
   const toml::table& robot = read.table(root, "robot");
   p.name = read.text(robot, "name", "robot.");
+  if (p.name.empty() || p.name.size() > 255) read.fail(robot.get("name"), "robot.name", "not 1 to 255 bytes long");
   const toml::table& link = read.table(root, "link");
   p.host = read.text(link, "host", "link.");
   p.ports.lidar = read.port(link, "lidar_port", p.ports.lidar);
@@ -134,7 +136,8 @@ RobotProfile parse_robot_profile(std::string_view text, const std::string& origi
   p.ports.nav = read.port(link, "nav_port", p.ports.nav);
   p.ports.stream = read.port(link, "stream_port", p.ports.stream);
   p.ports.command = read.port(link, "command_port", p.ports.command);
-  p.command_key_file = read.text(link, "command_key_file", "link.", std::string());
+  // "command_key_file": its name when it signed the commands only.
+  p.key_file = read.text(link, "key_file", "link.", read.text(link, "command_key_file", "link.", std::string()));
 
   const toml::table& lidar = read.table(root, "lidar");
   const std::string model = read.text(lidar, "model", "lidar.");
@@ -146,6 +149,7 @@ RobotProfile parse_robot_profile(std::string_view text, const std::string& origi
     read.fail(lidar.get("model"), "lidar.model", "\"" + model + "\" is not HDL-32E or VLP-16");
   }
   p.rig_imu.T_imu_lidar = read.pose(lidar, "T_imu_lidar", "lidar.");
+  p.sensor_host = read.text(lidar, "sensor_address", "lidar.", std::string());
 
   if (const toml::table* nav = root["navigation"].as_table()) p.lever_arm_m = read.vector<3>(*nav, "lever_arm_m", "navigation.");
 
@@ -183,9 +187,7 @@ RobotProfile read_robot_profile(const std::filesystem::path& path) {
   std::ostringstream text;
   text << in.rdbuf();
   RobotProfile p = parse_robot_profile(text.str(), path.string());
-  if (!p.command_key_file.empty() && p.command_key_file.is_relative()) {
-    p.command_key_file = path.parent_path() / p.command_key_file;
-  }
+  if (!p.key_file.empty() && p.key_file.is_relative()) p.key_file = path.parent_path() / p.key_file;
   return p;
 }
 
@@ -198,10 +200,11 @@ std::string format_robot_profile(const RobotProfile& p) {
                    {"nav_port", p.ports.nav},
                    {"stream_port", p.ports.stream},
                    {"command_port", p.ports.command}};
-  if (!p.command_key_file.empty()) link.insert("command_key_file", p.command_key_file.string());
+  if (!p.key_file.empty()) link.insert("key_file", p.key_file.string());
   root.insert("link", link);
-  root.insert("lidar", toml::table{{"model", std::string(to_string(p.lidar_model))},
-                                   {"T_imu_lidar", pose_table(p.rig_imu.T_imu_lidar)}});
+  toml::table lidar{{"model", std::string(to_string(p.lidar_model))}, {"T_imu_lidar", pose_table(p.rig_imu.T_imu_lidar)}};
+  if (!p.sensor_host.empty()) lidar.insert("sensor_address", p.sensor_host);
+  root.insert("lidar", lidar);
   root.insert("navigation", toml::table{{"lever_arm_m", array_of(p.lever_arm_m)}});
   toml::array cameras;
   for (const CameraCalibration& c : p.rig_imu.cameras) {

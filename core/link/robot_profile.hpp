@@ -1,7 +1,7 @@
 #pragma once
 // A robot profile: what the operator station needs to know of a robot to map from its link —
 // its sensors (LiDAR model, cameras with intrinsics and extrinsics), the navigation lever arm,
-// and where its streams are (addresses, ports, the command key's file). A TOML file
+// and where its streams are (addresses, ports, the link key's file). A TOML file
 // (docs/robot-link.md shows one); the simulator writes its own and sends it on its stream.
 
 #include <cstdint>
@@ -28,8 +28,13 @@ struct RobotProfile {
   std::string name = "robot";
   std::string host = "127.0.0.1";  // the robot's address (stream and commands go there)
   LinkPorts ports;
-  std::filesystem::path command_key_file;  // the pre-shared key (raw bytes); relative to the profile
+  // The pre-shared link key (raw bytes, mode 0600); relative to the profile. An operator's own
+  // profile names it; the profile a robot sends never does.
+  std::filesystem::path key_file;
   VelodyneModel lidar_model = VelodyneModel::kHdl32e;
+  // A bare sensor's address: its packets cannot be signed, so they are taken unsigned — from this
+  // address only, and marked unauthenticated. Empty: the robot relays them, signed.
+  std::string sensor_host;
   // The navigation solution's reference point (e.g. a GPS antenna) in the IMU frame. The rig's
   // T_imu_lidar below is relative to the IMU; rig() folds the lever arm in.
   Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();

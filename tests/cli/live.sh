@@ -7,7 +7,7 @@
 #             same drive, and nothing is lost; what live recorded (--record) maps alike.
 #   loss      20 % of the datagrams lost: no crash, the loss shown (10–30 %), the map verifies
 #             (no duplicate voxel keys).
-#   reorder   5 % reordered, 5 % duplicated: refused and counted, the map verifies.
+#   reorder   5 % reordered, 5 % duplicated: the duplicates refused as replayed, the map verifies.
 #   outage    the link down for 5 s: the stream is made again by itself, mapping goes on after.
 #   restart   the robot restarts (its software down 1.5 s): reconnected, mapping goes on.
 #   replay    `terrascope-sim replay` sends a capture's packets at their recorded timing (a bare
@@ -39,6 +39,7 @@ name = "a bare HDL-32E"
 host = "127.0.0.1"
 [lidar]
 model = "HDL-32E"
+sensor_address = "127.0.0.1"
 [lidar.T_imu_lidar]
 translation_m = [0.0, 0.0, 0.0]
 rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
@@ -62,12 +63,14 @@ TOML
     fail "sent $data data and $position position packets; received $received ($lost lost) and $fixes"
   (( frames >= 79 )) || fail "$frames batches from an 8 s capture (80 sweeps)"
   (( voxels > 100000 )) || fail "only $voxels voxels: the \$GPRMC navigation did not register the sweeps"
+  grep -q 'LiDAR an unauthenticated sensor' live.txt || fail "the bare sensor is not marked unauthenticated"
   echo "PASS ($scenario)"
   exit 0
 fi
 
-# The operator's end first (it waits for the robot), then the robot.
-"$cli" live --connect 127.0.0.1 --seconds $seconds "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
+# The robot's link key, then the operator's end (it waits for the robot), then the robot.
+"$sim" key robot.key > key.txt
+"$cli" live --connect 127.0.0.1 --key robot.key --seconds $seconds "${ports[@]}" --idle-end $idle --wait 60 --out liveout --texture off -q "${map[@]}" "${record[@]}" \
   > live.txt 2>&1 &
 live_pid=$!
 sleep 1  # its sockets bound before the first packet
@@ -83,12 +86,17 @@ lidar_line=$(grep -E '^ +lidar ' live.txt)
 received=$(echo "$lidar_line" | grep -oE '[0-9]+ received' | grep -oE '^[0-9]+')
 lost=$(echo "$lidar_line" | grep -oE '[0-9]+ lost' | grep -oE '^[0-9]+')
 refused=$(echo "$lidar_line" | grep -oE '[0-9]+ refused' | grep -oE '^[0-9]+')
+trust_line=$(grep -E '^ +trust: ' live.txt)
+replayed=$(echo "$trust_line" | grep -oE '[0-9]+ replayed' | grep -oE '^[0-9]+')
+forged=$(echo "$trust_line" | grep -oE '[0-9]+ forged,' | grep -oE '^[0-9]+')
+echo "$trust_line" | grep -q '"terrascope-sim" authenticated' || fail "the robot was not authenticated: $trust_line"
 sent=$(grep -oE '[0-9]+ packets,' serve.txt | tail -1 | grep -oE '^[0-9]+')
 echo "live: $frames batches, $voxels voxels; lidar $received received, $lost lost, $refused refused; served $sent packets; $connects stream connections"
 
 case $scenario in
   loopback)
     [[ $lost -eq 0 && $refused -eq 0 ]] || fail "packets lost ($lost) or refused ($refused) at the default rate"
+    [[ $forged -eq 0 && $replayed -eq 0 ]] || fail "the genuine robot's datagrams refused: $trust_line"
     [[ $received -eq $sent ]] || fail "received $received of the $sent packets sent"
     "$sim" record --seconds $seconds --camera-rate 1 --out rec > rec.txt
     "$cli" build rec --out recout --texture off -q > build.txt 2>&1 || fail "build failed: $(cat build.txt)"
@@ -117,7 +125,8 @@ case $scenario in
     "$cli" verify live.terrain || fail "the map does not verify"
     ;;
   reorder)
-    (( refused > 0 )) || fail "duplicated and reordered packets were not refused"
+    # Duplicates are refused by their seals' counters (replayed) before the decoder sees them.
+    (( replayed > 0 )) || fail "duplicated packets were not refused: $trust_line"
     "$cli" verify live.terrain || fail "the map does not verify"
     ;;
   outage|restart)

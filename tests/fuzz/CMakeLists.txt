@@ -5,7 +5,7 @@
 set(TERRASCOPE_FUZZ_MUTATIONS 20000 CACHE STRING "Mutated inputs per fuzz target in the test suite")
 set(TERRASCOPE_FUZZ_LONG_MUTATIONS 2000000 CACHE STRING "Mutated inputs per fuzz target in the long runs (label long)")
 foreach(target oxts_line timestamp kitti_calib velodyne_bin velodyne_packet pcap nav_datagram robot_stream drive_command
-               store_blob map_file camera_image link_recording)
+               store_blob map_file camera_image link_recording link_session)
   if(TERRASCOPE_BUILD_FUZZERS)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     # The core libraries are instrumented by the fuzz preset's flags (coverage and both

@@ -1,5 +1,6 @@
-// Writes the seed corpora of fuzz_camera_image and fuzz_link_recording with OpenCV's JPEG
-// encoder, the simulator and our own LinkRecorder (no bytes from real recordings):
+// Writes the seed corpora of fuzz_camera_image, fuzz_link_recording, fuzz_drive_command,
+// fuzz_robot_stream and fuzz_link_session with OpenCV's JPEG encoder, the simulator, our own
+// LinkRecorder and the link's sealing (no bytes from real recordings):
 // make_link_seeds tests/fuzz/corpus
 #include <cstdio>
 #include <filesystem>
@@ -10,11 +11,15 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/link/datagram_seal.hpp"
+#include "core/link/drive_command.hpp"
 #include "core/link/link_recording.hpp"
+#include "core/link/stream_session.hpp"
 #include "core/link/nav_datagram.hpp"
 #include "core/link/robot_stream.hpp"
 #include "sim/sim_source.hpp"
 #include "tests/fuzz/link_recording_input.hpp"
+#include "tests/fuzz/link_session_input.hpp"
 
 namespace {
 
@@ -106,6 +111,74 @@ void link_recording_seeds(const fs::path& dir) {
   write(dir / "drive_lidar_and_nav.bin", recording(scratch, false));
 }
 
+Bytes operator+(Bytes a, std::span<const std::byte> b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// Commands of the seeds' session on the seeds' clock: a drive, then an emergency stop.
+void drive_command_seeds(const fs::path& dir) {
+  using namespace terrascope;
+  fs::create_directories(dir);
+  const LinkMac mac = fuzz::operator_mac();
+  Bytes drive, stop;
+  for (std::uint64_t i = 1; i <= 3; ++i) {
+    const DriveCommand c{.robot_epoch = fuzz::kRobotEpoch, .operator_epoch = fuzz::kOperatorEpoch, .sequence = i,
+                         .stamp_ns = fuzz::kNow, .linear_mps = 1.0F, .angular_radps = 0.1F};
+    drive = drive + encode_drive_command(c, mac);
+    DriveCommand s = c;
+    s.emergency_stop = true;
+    s.linear_mps = 0.0F;
+    stop = stop + encode_drive_command(i < 3 ? c : s, mac);
+  }
+  write(dir / "drive", drive);
+  write(dir / "drive_then_stop", stop);
+}
+
+// A connection's frames after the handshake, tagged with the seeds' connection key.
+void robot_stream_seeds(const fs::path& dir) {
+  using namespace terrascope;
+  fs::create_directories(dir);
+  const std::string profile = format_robot_profile(fuzz::link_recording_profile());
+  StreamSealer a = fuzz::stream_sealer();
+  write(dir / "tagged_profile_only", a.seal(StreamFrameType::kProfile, as_bytes_of(profile)));
+  StreamSealer b = fuzz::stream_sealer();
+  Bytes all = b.seal(StreamFrameType::kProfile, as_bytes_of(profile));
+  all = all + b.seal(StreamFrameType::kCameraJpeg,
+                     encode_camera_payload({.camera_index = 0, .sequence = 1, .stamp_ns = fuzz::kNow, .jpeg = jpeg(32, 24, CV_8UC3, false)}));
+  all = all + b.seal(StreamFrameType::kStatus, encode_status_payload({.accepted = 3, .speed_mps = 1.5F}));
+  write(dir / "tagged_profile_camera_status", all);
+}
+
+// Sealed datagrams of the seeds' session, [u16 length][bytes] each; and a handshake's frames.
+void link_session_seeds(const fs::path& dir) {
+  using namespace terrascope;
+  fs::create_directories(dir);
+  const LinkMac mac = fuzz::robot_mac();
+  Bytes datagrams;
+  const auto put = [&](std::span<const std::byte> d) {
+    const auto n = static_cast<std::uint16_t>(d.size());
+    datagrams.push_back(static_cast<std::byte>(n & 0xFF));
+    datagrams.push_back(static_cast<std::byte>(n >> 8));
+    datagrams = datagrams + d;
+  };
+  const Bytes packet(1206, std::byte{0x42}), nav(112, std::byte{0x07});
+  for (std::uint64_t i = 1; i <= 3; ++i) put(seal_datagram(mac, SealedStream::kLidar, fuzz::kRobotEpoch, i, packet));
+  put(seal_datagram(mac, SealedStream::kNav, fuzz::kRobotEpoch, 1, nav));
+  put(seal_datagram(mac, SealedStream::kNav, fuzz::kRobotEpoch, 1, nav));  // a replay
+  write(dir / "sealed_datagrams", datagrams);
+  const LinkKeys keys(fuzz::link_key(), fuzz::kRobot);
+  OperatorHandshake station(fuzz::link_key(), fuzz::kRobot, fuzz::kOperatorEpoch);
+  RobotHandshake robot(keys, fuzz::kRobotEpoch);
+  const Bytes hello = station.hello();
+  RobotStreamReader r(RobotStreamReader::Mode::kLink);
+  r.feed(hello);
+  const Bytes welcome = robot.on_hello(*r.next());
+  r.feed(welcome);
+  const Bytes auth = station.on_welcome(*r.next());
+  write(dir / "handshake", hello + welcome + auth);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,5 +189,8 @@ int main(int argc, char** argv) {
   const fs::path root(argv[1]);
   camera_seeds(root / "camera_image");
   link_recording_seeds(root / "link_recording");
+  drive_command_seeds(root / "drive_command");
+  robot_stream_seeds(root / "robot_stream");
+  link_session_seeds(root / "link_session");
   return 0;
 }

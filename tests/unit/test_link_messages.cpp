@@ -200,7 +200,7 @@ RobotProfile a_profile() {
   p.host = "10.0.0.7";
   p.ports.lidar = 2370;
   p.ports.command = 9000;
-  p.command_key_file = "rover.key";
+  p.key_file = "rover.key";
   p.lidar_model = VelodyneModel::kVlp16;
   p.lever_arm_m = {0.5, -0.25, 1.0};
   p.rig_imu = sim::make_sim_rig();
@@ -215,7 +215,7 @@ TEST(RobotProfile, RoundTripsThroughToml) {
   EXPECT_EQ(q.ports.lidar, 2370);
   EXPECT_EQ(q.ports.position, 8308);  // the default
   EXPECT_EQ(q.ports.command, 9000);
-  EXPECT_EQ(q.command_key_file, "rover.key");
+  EXPECT_EQ(q.key_file, "rover.key");
   EXPECT_EQ(q.lidar_model, VelodyneModel::kVlp16);
   EXPECT_EQ(q.lever_arm_m, p.lever_arm_m);
   EXPECT_TRUE(q.rig_imu.T_imu_lidar.isApprox(p.rig_imu.T_imu_lidar, 1e-12));
@@ -251,6 +251,11 @@ TEST(RobotProfile, ErrorsNameTheLineAndTheKey) {
   expect_error("[robot]\nname = 3\n", "robot.name");
   expect_error("[robot\n", "robot.toml:1");
   expect_error(std::regex_replace(text, std::regex("lidar_port = 2370"), "lidar_port = 70000"), "link.lidar_port");
+  // A float where a port goes: toml++ would convert 2.3e69 to an integer without a range check
+  // (undefined behaviour; the fuzzer found it), so only integers are ports.
+  expect_error(std::regex_replace(text, std::regex("lidar_port = 2370"), "lidar_port = 2.3e69"), "link.lidar_port");
+  expect_error(std::regex_replace(text, std::regex("lidar_port = 2370"), "lidar_port = 2370.0"), "link.lidar_port");
+  expect_error(std::regex_replace(text, std::regex("rover-7"), std::string(256, 'r')), "robot.name");
   expect_error(std::regex_replace(text, std::regex("VLP-16"), "HDL-64E"), "lidar.model");
   // A rotation scaled by 2 is not one.
   const std::string not_rotation = "[robot]\nname='r'\n[link]\nhost='h'\n[lidar]\nmodel='HDL-32E'\n"

@@ -20,7 +20,9 @@
 #include "core/link/link_recording.hpp"
 #include "core/link/live_batch_assembler.hpp"
 #include "core/link/nav_datagram.hpp"
+#include "core/link/link_key.hpp"
 #include "core/link/robot_link.hpp"
+#include "tests/support/fake_robot.hpp"
 #include "core/link/robot_stream.hpp"
 #include "sim/sim_robot.hpp"
 #include "sim/sim_source.hpp"
@@ -308,7 +310,7 @@ TEST(LinkRecording, PlaysBackAsTheLinkAssembledItAndItsPcapIsAStandardCapture) {
     for (auto b : jpeg) wrong.jpeg.push_back(static_cast<std::byte>(b));
     r.feed(encode_camera_frame(wrong));
     recorder.frame(*r.next());
-    EXPECT_EQ(recorder.frames(), 2U);
+    EXPECT_EQ(recorder.dropped(), 0U);  // written on the recorder's thread: counted once written
   });
   ASSERT_TRUE(is_link_recording(folder));
   LinkRecordingSource source(folder);
@@ -375,13 +377,16 @@ TEST(UdpSocket, TimesOutAndNamesATakenPort) {
   }
 }
 
-// A fake robot on loopback: its stream sends the profile and one camera frame, then closes;
-// the link must connect again by itself.
+// A fake robot on loopback: its stream answers the handshake, sends the profile and one camera
+// frame, then closes; the link must connect again by itself.
 TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
   LinkPorts ports{.lidar = 21520, .position = 21521, .nav = 21522, .stream = 21523, .command = 21524};
   TcpListener robot(Endpoint{"127.0.0.1", ports.stream});
+  const std::vector<std::uint8_t> key = make_link_key();
+  const LinkKeys keys(key, "fake");
   RobotLinkConfig config;
   config.ports = ports;
+  config.link_key = key;
   config.reconnect_period = std::chrono::milliseconds(50);
   RobotLink link(config);
   RobotProfile profile;
@@ -392,35 +397,29 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
   camera.width_px = camera.height_px = 8;
   camera.K(0, 0) = camera.K(1, 1) = 10.0;
   profile.rig_imu.cameras.push_back(camera);
-  for (int connection = 0; connection < 2; ++connection) {
+  const std::string profile_text = format_robot_profile(profile);
+  const auto send_frame = [&](TcpConnection& c, StreamSealer& sealer, int width, std::uint32_t sequence) {
+    c.write_all(sealer.seal(StreamFrameType::kProfile, as_bytes_of(profile_text)), std::chrono::seconds(1));
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", cv::Mat(8, width, CV_8UC3, cv::Scalar(10, 20, 30)), jpeg);
+    CameraFrame f{.camera_index = 0, .sequence = sequence, .stamp_ns = test::system_now_ns(), .jpeg = {}};
+    for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
+    c.write_all(sealer.seal(StreamFrameType::kCameraJpeg, encode_camera_payload(f)), std::chrono::seconds(1));
+  };
+  // Two frames of the profile's size on two connections, then one of another size: rejected,
+  // and the link says why.
+  const int widths[] = {8, 8, 16};
+  for (std::size_t connection = 0; connection < 3; ++connection) {
     std::unique_ptr<TcpConnection> c = robot.accept(std::chrono::seconds(5));
     ASSERT_TRUE(c) << "the link did not connect (" << connection << ")";
-    c->write_all(encode_profile_frame(format_robot_profile(profile)), std::chrono::seconds(1));
-    std::vector<std::uint8_t> jpeg;
-    cv::imencode(".jpg", cv::Mat(8, 8, CV_8UC3, cv::Scalar(10, 20, 30)), jpeg);
-    CameraFrame f{.camera_index = 0, .sequence = 0, .stamp_ns = 1, .jpeg = {}};
-    for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
-    c->write_all(encode_camera_frame(f), std::chrono::seconds(1));
+    StreamSealer sealer = test::accept_operator(*c, keys, 1000 + connection);
+    send_frame(*c, sealer, widths[connection], static_cast<std::uint32_t>(connection));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (link.health().camera.received < static_cast<std::size_t>(connection + 1) &&
-           std::chrono::steady_clock::now() < deadline) {
+    while (link.health().camera.received < connection + 1 && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
+    EXPECT_EQ(link.robot_session()->epoch, 1000 + connection);
   }  // each connection closes here
-  {  // a frame of another size than the profile's camera: rejected, and the link says why
-    std::unique_ptr<TcpConnection> c = robot.accept(std::chrono::seconds(5));
-    ASSERT_TRUE(c) << "the link did not connect (2)";
-    c->write_all(encode_profile_frame(format_robot_profile(profile)), std::chrono::seconds(1));
-    std::vector<std::uint8_t> jpeg;
-    cv::imencode(".jpg", cv::Mat(8, 16, CV_8UC3, cv::Scalar(10, 20, 30)), jpeg);
-    CameraFrame f{.camera_index = 0, .sequence = 1, .stamp_ns = 2, .jpeg = {}};
-    for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
-    c->write_all(encode_camera_frame(f), std::chrono::seconds(1));
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (link.health().camera.received < 3 && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
   const LinkHealth h = link.health();
   EXPECT_EQ(h.camera.received, 3U);
   EXPECT_EQ(h.camera.rejected, 1U);
@@ -428,8 +427,10 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
   ASSERT_EQ(d.count(WarningKind::kUnusableImage), 1U);
   EXPECT_NE(d.messages().at(0).find("a frame of camera front (8 × 8 px) not decoded: it is 16 × 8 px"), std::string::npos)
       << d.messages().at(0);
-  EXPECT_GE(h.stream_connects, 2U);
+  EXPECT_GE(h.stream_connects, 3U);
   EXPECT_TRUE(h.profile_received);
+  EXPECT_EQ(h.trust.robot, "fake");
+  EXPECT_EQ(h.trust.refused(), 0U);
   ASSERT_TRUE(link.rig());
   EXPECT_TRUE(link.rig()->T_imu_lidar.translation().isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
 }
@@ -440,31 +441,33 @@ TEST(SimRobot, RefusesBadCommandsAndStopsOnTheDeadMan) {
   config.sim = short_drive(6.0);
   config.drive = sim::DriveMode::kCommands;
   config.ports = {.lidar = 21530, .position = 21531, .nav = 21532, .stream = 21533, .command = 21534};
-  config.command_key = make_command_key();
+  config.link_key = make_link_key();
   sim::SimRobot robot(config);
   std::thread serving([&] { robot.run(); });
   UdpSocket operator_side;
   const Endpoint to{"127.0.0.1", config.ports.command};
-  auto now_ns = [] {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-        .count();
-  };
+  const LinkMac mac(config.link_key, LinkDirection::kOperatorToRobot, config.robot_name);
+  const std::uint64_t robot_epoch = robot.stats().epoch;
   std::uint64_t sequence = 100;
-  auto send = [&](const DriveCommand& c, const std::vector<std::uint8_t>& key) {
-    const auto d = encode_drive_command(c, key);
+  auto send = [&](DriveCommand c, const LinkMac& with) {
+    c.robot_epoch = robot_epoch;
+    c.operator_epoch = 7;
+    const auto d = encode_drive_command(c, with);
     operator_side.send_to(to, d);
     return d;
   };
+  const auto now_ns = test::system_now_ns;
   // 1 s of driving at 20 Hz.
   std::array<std::byte, kDriveCommandBytes> last{};
   for (int i = 0; i < 20; ++i) {
-    last = send({.sequence = ++sequence, .stamp_ns = now_ns(), .linear_mps = 2.0F, .angular_radps = 0.0F}, config.command_key);
+    last = send({.sequence = ++sequence, .stamp_ns = now_ns(), .linear_mps = 2.0F, .angular_radps = 0.0F}, mac);
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  operator_side.send_to(to, last);                                                             // replayed
-  send({.sequence = ++sequence, .stamp_ns = now_ns(), .linear_mps = 5.0F}, make_command_key());  // forged
-  send({.sequence = ++sequence, .stamp_ns = now_ns() - 1'000'000'000, .linear_mps = 5.0F}, config.command_key);  // stale
-  send({.sequence = 3, .stamp_ns = now_ns(), .linear_mps = 5.0F}, config.command_key);                      // out of order
+  operator_side.send_to(to, last);  // replayed
+  const LinkMac other(make_link_key(), LinkDirection::kOperatorToRobot, config.robot_name);
+  send({.sequence = ++sequence, .stamp_ns = now_ns(), .linear_mps = 5.0F}, other);                     // forged
+  send({.sequence = ++sequence, .stamp_ns = now_ns() - 1'000'000'000, .linear_mps = 5.0F}, mac);  // stale
+  send({.sequence = 3, .stamp_ns = now_ns(), .linear_mps = 5.0F}, mac);                           // out of order
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   const sim::SimRobotStats s = robot.stats();
   robot.stop();
