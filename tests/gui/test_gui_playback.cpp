@@ -624,6 +624,13 @@ TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   EXPECT_GT(reported.accepted, 20U);
   EXPECT_EQ(reported.refused(), 0U);
   EXPECT_NE(w.link_panel()->text().indexOf(QStringLiteral("EMERGENCY STOPPED")), -1);
+  // The dock says the robot acknowledged the stop (its status, after the press), and that the
+  // robot it drives is the one whose handshake proved the key.
+  EXPECT_TRUE(wait_for([&] { return w.link_panel()->text().contains(QStringLiteral("acknowledged by the robot")) &&
+                                    !w.link_panel()->text().contains(QStringLiteral("not yet")); }, 5'000))
+      << w.link_panel()->text().toStdString();
+  EXPECT_TRUE(w.link_panel()->text().contains(QStringLiteral("authenticated</span>: robot \"terrascope-sim\"")))
+      << w.link_panel()->text().toStdString();
   w.grab().save(QString::fromStdString((kOut / "gui-live.png").string()));
   // What was recorded plays as a log: the batches that came while recording (a sweep or two
   // either side: a recording starts and ends mid-rotation, and the counts are read a moment apart).

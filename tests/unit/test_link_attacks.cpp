@@ -66,6 +66,20 @@ struct StreamServer {
   }
 };
 
+// Five ports from `base`: LiDAR, position, navigation, stream, commands.
+LinkPorts ports_at(std::uint16_t base) {
+  return {.lidar = base, .position = static_cast<std::uint16_t>(base + 1), .nav = static_cast<std::uint16_t>(base + 2),
+          .stream = static_cast<std::uint16_t>(base + 3), .command = static_cast<std::uint16_t>(base + 4)};
+}
+
+// The station's link to a robot of this key on these ports.
+RobotLinkConfig keyed(const LinkPorts& ports, const std::vector<std::uint8_t>& key) {
+  RobotLinkConfig c;
+  c.ports = ports;
+  c.link_key = key;
+  return c;
+}
+
 RobotProfile sim_profile(const sim::SimSource& s, const std::string& name) {
   RobotProfile p;
   p.name = name;
@@ -74,7 +88,7 @@ RobotProfile sim_profile(const sim::SimSource& s, const std::string& name) {
 }
 
 TEST(LinkAttack, ForgedReplayedStaleAndForeignNavigationIsRefusedAndTheGenuineDriveIsMapped) {
-  const LinkPorts ports{.lidar = 21610, .position = 21611, .nav = 21612, .stream = 21613, .command = 21614};
+  const LinkPorts ports = ports_at(21610);
   const std::vector<std::uint8_t> key = make_link_key();
   sim::SimConfig config;
   config.duration_s = 1.5;
@@ -82,9 +96,7 @@ TEST(LinkAttack, ForgedReplayedStaleAndForeignNavigationIsRefusedAndTheGenuineDr
   config.start_stamp_ns = test::system_now_ns();
   sim::SimSource sim(config);
   test::FakeRobot robot(key, "rover-7", 500, ports);
-  RobotLinkConfig link_config;
-  link_config.ports = ports;
-  link_config.link_key = key;
+  RobotLinkConfig link_config = keyed(ports, key);
   link_config.max_batches_waiting = 64;  // read at the end: none may go for want of a reader
   RobotLink link(link_config);
   StreamServer stream(robot, sim_profile(sim, "rover-7"));
@@ -158,7 +170,7 @@ TEST(LinkAttack, ARogueStreamClientGetsNothingAndDelaysNobody) {
   config.sim.duration_s = 8.0;
   config.sim.render_cameras = false;
   config.drive = sim::DriveMode::kRoute;
-  config.ports = {.lidar = 21620, .position = 21621, .nav = 21622, .stream = 21623, .command = 21624};
+  config.ports = ports_at(21620);
   config.link_key = make_link_key();
   sim::SimRobot robot(config);
   std::thread serving([&] { robot.run(); });
@@ -168,10 +180,7 @@ TEST(LinkAttack, ARogueStreamClientGetsNothingAndDelaysNobody) {
   OperatorHandshake wrong(make_link_key(), "", 1);
   keyless->write_all(wrong.hello(), 1s);
   const auto t0 = std::chrono::steady_clock::now();
-  RobotLinkConfig link_config;
-  link_config.ports = config.ports;
-  link_config.link_key = config.link_key;
-  RobotLink link(link_config);
+  RobotLink link(keyed(config.ports, config.link_key));
   ASSERT_TRUE(eventually([&] { return link.profile().has_value(); })) << "the genuine operator got no profile";
   const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The keyless client: a welcome (which proves the robot to whoever has the key), then nothing.
@@ -201,12 +210,10 @@ TEST(LinkAttack, ARogueStreamClientGetsNothingAndDelaysNobody) {
 // frame replayed from the first, then status frames without tags ("EMERGENCY STOPPED"), then a
 // header claiming more than 16 MiB: each ends its connection, counted; none of it is taken.
 TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTaken) {
-  const LinkPorts ports{.lidar = 21630, .position = 21631, .nav = 21632, .stream = 21633, .command = 21634};
+  const LinkPorts ports = ports_at(21630);
   const std::vector<std::uint8_t> key = make_link_key();
   test::FakeRobot robot(key, "rover-7", 42, ports);
-  RobotLinkConfig config;
-  config.ports = ports;
-  config.link_key = key;
+  RobotLinkConfig config = keyed(ports, key);
   config.reconnect_period = 50ms;
   RobotLink link(config);
   RobotStatus stopped;
@@ -247,12 +254,10 @@ TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTak
 // stamped in the future, JPEGs of another size than the camera's — 150 of each, endlessly fast:
 // none is decoded into memory, the station's resident memory stays flat.
 TEST(LinkAttack, FramesMeantToExhaustMemoryAreRefusedAndMemoryStaysFlat) {
-  const LinkPorts ports{.lidar = 21640, .position = 21641, .nav = 21642, .stream = 21643, .command = 21644};
+  const LinkPorts ports = ports_at(21640);
   const std::vector<std::uint8_t> key = make_link_key();
   test::FakeRobot robot(key, "rover-7", 43, ports);
-  RobotLinkConfig config;
-  config.ports = ports;
-  config.link_key = key;
+  RobotLinkConfig config = keyed(ports, key);
   RobotProfile profile;
   profile.name = "rover-7";
   CameraCalibration camera;
@@ -309,10 +314,8 @@ TEST(LinkAttack, FramesMeantToExhaustMemoryAreRefusedAndMemoryStaysFlat) {
 // Another socket — with SO_REUSEADDR and SO_REUSEPORT, as a local user would try — cannot bind
 // a port the station holds; and a port another holds first stops the station with its name.
 TEST(LinkAttack, AnotherSocketCannotTakeAPortAndATakenPortIsNamed) {
-  const LinkPorts ports{.lidar = 21650, .position = 21651, .nav = 21652, .stream = 21653, .command = 21654};
-  RobotLinkConfig config;
-  config.ports = ports;
-  config.link_key = make_link_key();
+  const LinkPorts ports = ports_at(21650);
+  const RobotLinkConfig config = keyed(ports, make_link_key());
   {
     RobotLink link(config);
     for (const std::uint16_t port : {ports.lidar, ports.position, ports.nav}) {
