@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <numbers>
+#include <functional>
 #include <thread>
 
 #include <opencv2/imgcodecs.hpp>
@@ -195,6 +196,26 @@ struct SimRobot::Impl {
         }
       }
       if (client && !send_waiting(*client)) client.reset();
+    }
+  }
+
+  // A server thread's loop under a handler: an error is reported and counted, and the loop
+  // starts again (after 100 ms) until stop() — the robot never ends for what a client sent.
+  void guarded(const char* what, const std::function<void()>& loop) {
+    while (!stop.load()) {
+      try {
+        loop();
+        return;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "terrascope-sim: %s server: %s (caught; it goes on)\n", what, e.what());
+      } catch (...) {
+        std::fprintf(stderr, "terrascope-sim: %s server: an exception of unknown type (caught; it goes on)\n", what);
+      }
+      {
+        const std::lock_guard lock(mutex);
+        ++stats.thread_faults;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   }
 
@@ -476,8 +497,8 @@ SimRobotStats SimRobot::stats() const {
 
 void SimRobot::run() {
   Impl& m = *impl_;
-  std::thread commands([&] { m.serve_commands(); });
-  std::thread stream([&] { m.serve_stream(); });
+  std::thread commands([&] { m.guarded("commands", [&] { m.serve_commands(); }); });
+  std::thread stream([&] { m.guarded("stream", [&] { m.serve_stream(); }); });
   Impl::Drive drive(m.config);
   for (std::size_t i = 0; i < drive.sim.size() && !m.stop.load(); ++i) m.send_batch(drive, i);
   m.stop.store(true);

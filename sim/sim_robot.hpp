@@ -54,6 +54,7 @@ struct SimRobotStats {
   std::size_t stream_refused = 0;   // connections that did not (no key, wrong key, too slow, malformed)
   std::size_t restarts = 0;
   std::uint64_t epoch = 0;          // the robot's session now
+  std::size_t thread_faults = 0;    // errors caught at the root of its server threads (they went on)
   LinkFaultCounts faults;  // of the LiDAR stream
   CommandGateCounts commands;
   std::size_t dead_man_stops = 0;

@@ -83,7 +83,7 @@ if(TERRASCOPE_BUILD_UI)
   foreach(test SimulatorRecordingPlaysToTheEndAndScrubsBack KittiSamplePlaysToTheEndAndScrubsBack
                TheViewAnswersInputDuringPlaybackAt8x
                AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps AFolderThatIsNoLogIsRefusedAndWhatWasOpenStays
-               TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop
+               TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop AFrozenWindowStopsTheRobotByItsDeadMan
                TheCliAndTheApplicationChooseTheSameSourceForEachKindOfInput
                SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart TheSpeedBoxShowsTheSpeedAskedFor
                TheStatusBarSaysWhenPlaybackCannotKeepTheSpeed)

@@ -369,8 +369,16 @@ void MainWindow::end_live() {
   connection_.reset();
 }
 
-bool MainWindow::connect_robot(const RobotConnectionOptions& options) {
+bool MainWindow::connect_robot(const RobotConnectionOptions& given) {
   end_live();
+  RobotConnectionOptions options = given;
+  // This station's epoch rises across its restarts (docs/link-security.md): kept with its data.
+  if (options.state_file.empty() && !options.simulated) {
+    const QString folder = QStandardPaths::writableLocation(QStandardPaths::AppLocalDataLocation);
+    if (!folder.isEmpty() && QDir().mkpath(folder)) {
+      options.state_file = std::filesystem::path(folder.toStdString()) / "operator.epoch";
+    }
+  }
   std::unique_ptr<RobotConnection> c;
   try {
     c = std::make_unique<RobotConnection>(options);

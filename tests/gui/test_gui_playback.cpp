@@ -14,6 +14,7 @@
 #include <map>
 #include <regex>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -570,6 +571,38 @@ TEST(GuiPlayback, TheStatusBarSaysWhenPlaybackCannotKeepTheSpeed) {
       << w.shown_pace_warning().toStdString();
   w.set_playing(false);
   EXPECT_TRUE(wait_for([&] { return w.shown_pace_warning().isEmpty(); }, 5'000)) << w.shown_pace_warning().toStdString();
+}
+
+// The window's thread frozen for 3 s while W is held (a hung UI, as the attack on the command
+// path): the command sender hears no heartbeat and sends nothing, the robot's dead man stops it;
+// when the window comes back, W still held, it drives again.
+TEST(GuiPlayback, AFrozenWindowStopsTheRobotByItsDeadMan) {
+  MainWindow w;
+  w.quiet_errors = true;
+  w.show();
+  bool opened = false;
+  QObject::connect(&w, &MainWindow::session_opened, &w, [&] { opened = true; });
+  RobotConnectionOptions o;
+  o.simulated = true;
+  o.sim_camera_rate_hz = 0.0;
+  o.ports = {.lidar = 21910, .position = 21911, .nav = 21912, .stream = 21913, .command = 21914};
+  ASSERT_TRUE(w.connect_robot(o)) << w.last_error().toStdString();
+  ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000)) << "no live session";
+  ASSERT_TRUE(opened) << w.last_error().toStdString();
+  QKeyEvent press(QEvent::KeyPress, Qt::Key_W, Qt::NoModifier);
+  QApplication::sendEvent(&w, &press);
+  auto stats = [&] { return *w.connection()->robot_stats(); };
+  ASSERT_TRUE(wait_for([&] { return stats().speed_mps > 1.0; }, 20'000)) << "W did not drive it";
+  const std::size_t stops_before = stats().dead_man_stops;
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // the UI thread hangs: no events, no timers
+  const sim::SimRobotStats frozen = stats();
+  EXPECT_EQ(frozen.dead_man_stops, stops_before + 1) << "the robot drove on while the window was frozen";
+  EXPECT_LT(frozen.speed_mps, 0.05);  // 0.75 s to the dead man, then braking from 2 m/s
+  EXPECT_GE(frozen.last_stop_delay_ms, 500.0);
+  EXPECT_GT(w.connection()->commands()->counts().held_ui_silent, 20U);
+  std::printf("frozen window: the robot stopped %.0f ms after the last command it took; %zu periods held\n",
+              frozen.last_stop_delay_ms, w.connection()->commands()->counts().held_ui_silent);
+  EXPECT_TRUE(wait_for([&] { return stats().speed_mps > 1.0; }, 20'000)) << "it did not drive again with W held";
 }
 
 TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
