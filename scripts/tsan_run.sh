@@ -18,9 +18,12 @@ cmake --build --preset tsan -j "$jobs" --target "${targets[@]}"
 
 # Debian's Qt, Mesa and their dependencies are not instrumented: the suppressions name only
 # their libraries (tests/tsan.supp). Anything in our code stops the run with its report.
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=7 suppressions=$root/tests/tsan.supp ${TSAN_OPTIONS:-}"
+# ignore_noninstrumented_modules: the interceptors (free, memcpy…) called from those libraries
+# are not checked either — without it, Embree's frees of its own memory make TSan look up a
+# suppressed race for each, and the store's texture-paging test did not end in 50 minutes (3.5 min with it).
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=7 ignore_noninstrumented_modules=1 suppressions=$root/tests/tsan.supp ${TSAN_OPTIONS:-}"
 core_filter='TerrainPipeline.*:RobotLink.*:SimRobot.*:LiveBatchAssembler.*:LinkRecording.*'
-core_filter+=':UdpSocket.*:BoundedQueue.*:PlaybackPacer.*:MapStore.*'
+core_filter+=':UdpSocket.*:BoundedQueue.*:PlaybackPacer.*:MapStore.*:LinkAttack.*:DriveCommand.*'
 # The store's tests (the pager's and the writer's threads; the CLI killed mid-write), but the two
 # long paging drives (3.5 and 1.5 minutes as it is, ten times that under TSan): the shorter
 # paging tests run the same threads.
@@ -35,6 +38,7 @@ gui_filter='GuiPlayback.TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop'
 gui_filter+=':GuiPlayback.AVelodyneCaptureWithoutNavigationPlaysAsSensorFrameSweeps'
 gui_filter+=':GuiPlayback.TheSpeedBoxShowsTheSpeedAskedFor'
 gui_filter+=':GuiPlayback.SessionMapsThatAKilledRunLeftAreRemovedAtTheNextStart'
+gui_filter+=':GuiPlayback.AFrozenWindowStopsTheRobotByItsDeadMan'
 if [ "${TSAN_CORE:-1}" = 1 ]; then
   start=$(date +%s)
   build/tsan/tests/terrascope_core_tests --gtest_filter="$core_filter" --gtest_brief=1
