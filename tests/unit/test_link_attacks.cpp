@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <thread>
 
@@ -23,6 +24,7 @@
 #include "core/link/link_key.hpp"
 #include "core/link/nav_datagram.hpp"
 #include "core/link/robot_link.hpp"
+#include "core/sensors/velodyne_packet.hpp"
 #include "sim/sim_robot.hpp"
 #include "sim/sim_source.hpp"
 #include "tests/support/fake_robot.hpp"
@@ -87,7 +89,7 @@ RobotProfile sim_profile(const sim::SimSource& s, const std::string& name) {
   return p;
 }
 
-TEST(LinkAttack, ForgedReplayedStaleAndForeignNavigationIsRefusedAndTheGenuineDriveIsMapped) {
+TEST(LinkAttack, ForgedReplayedStaleAndForeignDatagramsAreRefusedAndTheGenuineDriveIsMapped) {
   const LinkPorts ports = ports_at(21610);
   const std::vector<std::uint8_t> key = make_link_key();
   sim::SimConfig config;
@@ -136,6 +138,19 @@ TEST(LinkAttack, ForgedReplayedStaleAndForeignNavigationIsRefusedAndTheGenuineDr
       robot.send(ports.nav, robot.sealed(SealedStream::kNav, encode_nav_datagram(future)));   // authentic, an hour ahead
       elsewhere.send_to(nav_port, robot.sealed(SealedStream::kNav, encode_nav_datagram(future)));  // from another address
     }
+    if (i == 4) {  // the LiDAR's and the position packets' streams: a genuine one, then it replayed and one forged
+      const auto packet = robot.sealed(SealedStream::kLidar, sim.packets().front().payload);
+      attacker.send_to(Endpoint{"127.0.0.1", ports.lidar}, packet);  // taken before? no: a later counter, new
+      attacker.send_to(Endpoint{"127.0.0.1", ports.lidar}, packet);  // replayed
+      attacker.send_to(Endpoint{"127.0.0.1", ports.lidar},
+                       seal_datagram(other_key, SealedStream::kLidar, 500, 1'000'000, sim.packets().front().payload));
+      RmcFix fix{.utc_ns = b.stamp_ns, .valid = true, .lat_deg = 49.0, .lon_deg = 8.4, .speed_mps = 3.9, .course_deg = 90.0};
+      const auto position = robot.sealed(SealedStream::kPosition, encode_position_packet(fix, 0));
+      robot.send(ports.position, position);
+      attacker.send_to(Endpoint{"127.0.0.1", ports.position}, position);  // replayed
+      attacker.send_to(Endpoint{"127.0.0.1", ports.position},
+                       seal_datagram(other_key, SealedStream::kPosition, 500, 1'000'000, encode_position_packet(fix, 0)));
+    }
     if (i == 5) {  // 2,000 Velodyne-shaped datagrams from anywhere
       const std::vector<std::byte> fake(1206, std::byte{0xFF});
       for (int k = 0; k < 2000; ++k) flood += attacker.send_to(Endpoint{"127.0.0.1", ports.lidar}, fake) ? 1 : 0;
@@ -150,8 +165,8 @@ TEST(LinkAttack, ForgedReplayedStaleAndForeignNavigationIsRefusedAndTheGenuineDr
   std::printf("attacked link: %zu batches; nav %zu of %zu genuine; refused %zu forged, %zu replayed, %zu too far ahead, "
               "%zu stale, %zu foreign\n", batches.size(), h.nav.received, genuine_nav, t.forged, t.replayed,
               t.too_far_ahead, t.stale, t.foreign_sender);
-  EXPECT_EQ(t.forged, 2 + flood);
-  EXPECT_EQ(t.replayed, 2U);  // the captured one and the old session's
+  EXPECT_EQ(t.forged, 4 + flood);  // navigation 2, LiDAR 1, position 1, the flood
+  EXPECT_EQ(t.replayed, 4U);       // navigation: the captured one and the old session's; LiDAR 1, position 1
   EXPECT_EQ(t.too_far_ahead, 1U);
   EXPECT_EQ(t.stale, 1U);
   EXPECT_EQ(t.foreign_sender, 1U);
@@ -206,9 +221,10 @@ TEST(LinkAttack, ARogueStreamClientGetsNothingAndDelaysNobody) {
   EXPECT_TRUE(link.profile()->key_file.empty());  // and the robot names no local path
 }
 
-// A fake robot with the key that sends a frame with a wrong tag, then on the next connection a
-// frame replayed from the first, then status frames without tags ("EMERGENCY STOPPED"), then a
-// header claiming more than 16 MiB: each ends its connection, counted; none of it is taken.
+// A fake robot with the key that sends, for each kind of frame (profile, camera, status), one
+// with a wrong tag, and on the next connection that frame as the first connection sealed it (a
+// replay from another connection); then a status frame without a tag ("EMERGENCY STOPPED"), then
+// a header claiming more than 16 MiB: each ends its connection, counted; none of it is taken.
 TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTaken) {
   const LinkPorts ports = ports_at(21630);
   const std::vector<std::uint8_t> key = make_link_key();
@@ -218,36 +234,55 @@ TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTak
   RobotLink link(config);
   RobotStatus stopped;
   stopped.emergency_stopped = true;
-  const std::vector<std::byte> status = encode_status_payload(stopped);
-  std::vector<std::byte> recorded;
-  for (int connection = 0; connection < 4; ++connection) {
+  RobotProfile profile;
+  profile.name = "rover-7";
+  const std::string profile_text = format_robot_profile(profile);
+  std::vector<std::uint8_t> jpeg;
+  cv::imencode(".jpg", cv::Mat(48, 64, CV_8UC3, cv::Scalar(9, 9, 9)), jpeg);
+  CameraFrame camera{.camera_index = 0, .sequence = 0, .stamp_ns = test::system_now_ns(), .jpeg = {}};
+  for (auto b : jpeg) camera.jpeg.push_back(static_cast<std::byte>(b));
+  const std::pair<StreamFrameType, std::vector<std::byte>> kinds[] = {
+      {StreamFrameType::kProfile, std::vector<std::byte>(as_bytes_of(profile_text).begin(), as_bytes_of(profile_text).end())},
+      {StreamFrameType::kCameraJpeg, encode_camera_payload(camera)},
+      {StreamFrameType::kStatus, encode_status_payload(stopped)}};
+  std::size_t connection = 0;
+  const auto next = [&](const std::function<std::vector<std::byte>(StreamSealer&)>& frame_for) {
     std::unique_ptr<TcpConnection> c = robot.listener.accept(5s);
     ASSERT_TRUE(c) << "no connection " << connection;
     StreamSealer sealer = test::accept_operator(*c, robot.keys, robot.epoch);
-    std::vector<std::byte> frame;
-    if (connection == 0) {
-      recorded = sealer.seal(StreamFrameType::kStatus, status);
-      frame = recorded;
-      frame.back() ^= std::byte{1};  // the tag altered
-    } else if (connection == 1) {
-      frame = recorded;  // the first connection's frame: another connection's key
-    } else if (connection == 2) {
-      frame = encode_status_frame(stopped);  // no tag at all: the stream runs out of sync
-      frame.resize(frame.size() + kStreamTagBytes);
-    } else {
-      frame = encode_stream_frame(StreamFrameType::kCameraJpeg, {});
-      const std::uint32_t huge = (16U << 20) + 1;
-      std::memcpy(frame.data() + 8, &huge, sizeof huge);
-    }
-    c->write_all(frame, 1s);
-    const std::size_t before = static_cast<std::size_t>(connection);
-    ASSERT_TRUE(eventually([&] { return link.health().stream_connects > before && !link.health().stream_connected; }))
+    c->write_all(frame_for(sealer), 1s);
+    ++connection;
+    ASSERT_TRUE(eventually([&] { return link.health().stream_connects >= connection && !link.health().stream_connected; }))
         << "connection " << connection << " was not dropped";
+  };
+  for (const auto& [type, payload] : kinds) {
+    std::vector<std::byte> recorded;
+    next([&](StreamSealer& sealer) {
+      recorded = sealer.seal(type, payload);
+      std::vector<std::byte> forged = recorded;
+      forged.back() ^= std::byte{1};  // the tag altered
+      return forged;
+    });
+    next([&](StreamSealer&) { return recorded; });  // sealed for the connection before: another key
   }
-  const LinkTrust t = link.health().trust;
-  EXPECT_EQ(t.frames_forged, 3U);
+  next([&](StreamSealer&) {
+    std::vector<std::byte> frame = encode_status_frame(stopped);  // no tag at all
+    frame.resize(frame.size() + kStreamTagBytes);
+    return frame;
+  });
+  next([&](StreamSealer&) {
+    std::vector<std::byte> frame = encode_stream_frame(StreamFrameType::kCameraJpeg, {});
+    const std::uint32_t huge = (16U << 20) + 1;
+    std::memcpy(frame.data() + 8, &huge, sizeof huge);
+    return frame;
+  });
+  const LinkHealth h = link.health();
+  EXPECT_EQ(h.trust.frames_forged, 7U);
+  EXPECT_EQ(h.stream_connects, 8U);
+  EXPECT_FALSE(link.profile().has_value()) << "a profile that was not the robot's was taken";
+  EXPECT_EQ(h.camera.received, 0U);
   EXPECT_FALSE(link.robot_status().has_value()) << "a status frame that was not the robot's was taken";
-  EXPECT_NE(link.health().last_error.find("16777217"), std::string::npos) << link.health().last_error;
+  EXPECT_NE(h.last_error.find("16777217"), std::string::npos) << h.last_error;
 }
 
 // Frames that cost memory if taken: PNGs whose header says 40000 × 40000, 2000 × 2000 images
