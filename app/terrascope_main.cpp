@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   double live_seconds = 30.0;
   auto* connect_option = app.add_option("--connect", connect_host, "Connect to the robot at this address (live)");
   app.add_option("--profile", profile, "With --connect: the robot profile (otherwise the robot's own)");
-  app.add_option("--key", key, "With --connect: the command key file (otherwise the profile's)");
+  app.add_option("--key", key, "With --connect: the robot's link key file, mode 0600 (otherwise the profile's key_file)");
   app.add_option("--live-seconds", live_seconds, "Live, with --screenshot: run this many seconds, then save")
       ->check(CLI::PositiveNumber);
   terrascope::cli::add_texture_option(app, texture, "Texture painter: auto, gl, cpu or off");

@@ -267,7 +267,7 @@ void LinkPanel::refresh() {
             .arg(static_cast<double>(last.angular_radps), 0, 'f', 2)
             .arg(s->emergency_stop() ? estop_state(now) : QString());
   } else {
-    c = tr("No command key: view only (the robot profile names the key file).");
+    c = tr("No link key: a bare sensor, view only (the robot profile names the key file).");
   }
   // The robot's own word on the commands (its status frames): any robot that sends them.
   if (const auto status = connection_->link()->robot_status()) {

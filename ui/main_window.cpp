@@ -421,7 +421,7 @@ void MainWindow::connect_dialog() {
   auto* simulated = new QCheckBox(tr("Start the simulated robot on this machine instead"), &dialog);
   form->addRow(tr("Robot address"), host);
   form->addRow(tr("Robot profile (TOML)"), profile);
-  form->addRow(tr("Command key file"), key);
+  form->addRow(tr("Link key file"), key);
   form->addRow(simulated);
   form->addRow(new QLabel(tr("Ports: LiDAR 2368, position 8308, navigation 8310 (UDP, here); stream 8311 (TCP) and "
                              "commands 8312 (UDP) on the robot. docs/robot-link.md"),
