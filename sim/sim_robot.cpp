@@ -111,7 +111,7 @@ struct StreamClient {
   StreamSealer sealer;
 };
 
-constexpr std::size_t kMaxPendingClients = 8;
+constexpr std::size_t kMaxPendingClients = 32;
 
 }  // namespace
 
@@ -173,7 +173,14 @@ struct SimRobot::Impl {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
         continue;
       }
-      if (std::unique_ptr<TcpConnection> c = listener->accept(std::chrono::milliseconds(client ? 0 : 10))) {
+      // Every connection waiting is taken at once (a flood of them must not keep the operator's
+      // in the backlog); beyond kMaxPendingClients the oldest go, so the newest — an operator
+      // that just connected and sent its hello — is served.
+      auto wait = std::chrono::milliseconds(client ? 0 : 10);
+      for (int taken = 0; taken < 256; ++taken) {
+        std::unique_ptr<TcpConnection> c = listener->accept(wait);
+        if (!c) break;
+        wait = std::chrono::milliseconds(0);
         if (pending.size() >= kMaxPendingClients) {
           pending.erase(pending.begin());
           refused();

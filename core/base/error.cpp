@@ -22,14 +22,23 @@ std::string_view to_string(WarningKind kind) {
 }
 
 void Diagnostics::warn(WarningKind kind, std::string message) {
-  if (counts_[index(kind)]++ < kMessagesKeptPerKind) {
+  ++counts_[index(kind)];
+  if (kept_[index(kind)] < kMessagesKeptPerKind) {
+    ++kept_[index(kind)];
     messages_.push_back(std::string(to_string(kind)) + ": " + std::move(message));
+    kinds_.push_back(kind);
   }
 }
 
 void Diagnostics::merge(const Diagnostics& other) {
   for (std::size_t i = 0; i < counts_.size(); ++i) counts_[i] += other.counts_[i];
-  messages_.insert(messages_.end(), other.messages_.begin(), other.messages_.end());
+  for (std::size_t m = 0; m < other.messages_.size(); ++m) {
+    const WarningKind kind = other.kinds_[m];
+    if (kept_[index(kind)] >= kMessagesKeptPerKind) continue;
+    ++kept_[index(kind)];
+    messages_.push_back(other.messages_[m]);
+    kinds_.push_back(kind);
+  }
 }
 
 std::size_t Diagnostics::total() const {

@@ -69,6 +69,9 @@ class Diagnostics {
   static constexpr std::size_t kMessagesKeptPerKind = 8;
 
   void warn(WarningKind kind, std::string message);
+  // Adds the other's counts, and its messages while this keeps fewer than kMessagesKeptPerKind of
+  // their kind: however often diagnostics are merged (a link's, once per frame), the messages kept
+  // stay bounded.
   void merge(const Diagnostics& other);
 
   std::size_t count(WarningKind kind) const { return counts_[index(kind)]; }
@@ -79,7 +82,9 @@ class Diagnostics {
   static std::size_t index(WarningKind kind) { return static_cast<std::size_t>(kind); }
 
   std::array<std::size_t, static_cast<std::size_t>(WarningKind::kCount)> counts_{};
+  std::array<std::size_t, static_cast<std::size_t>(WarningKind::kCount)> kept_{};  // messages of each kind
   std::vector<std::string> messages_;
+  std::vector<WarningKind> kinds_;  // of each message
 };
 
 }  // namespace terrascope

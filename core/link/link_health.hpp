@@ -75,6 +75,7 @@ struct LinkHealth {
   std::size_t datagrams_dropped = 0;         // the receive queue overflowed (the assembler lagged)
   std::size_t images_late = 0;     // came after their batch had gone: they go with the next one
   std::size_t images_too_old = 0;  // came more than 2 s after their batch: dropped
+  std::size_t images_over_budget = 0;  // waited for their sweep beyond the assembler's budget: the oldest dropped
 };
 
 }  // namespace terrascope

@@ -150,7 +150,14 @@ void LiveBatchAssembler::on_camera(CameraImage image, std::uint32_t sequence, st
   }
   const auto at = std::upper_bound(images_.begin(), images_.end(), image.stamp_ns,
                                    [](std::int64_t t, const CameraImage& i) { return t < i.stamp_ns; });
+  image_bytes_ += image.bgr.total() * image.bgr.elemSize();
   images_.insert(at, std::move(image));
+  // Images wait for their sweep; without LiDAR no sweep comes. Within the budget, the oldest go.
+  while (!images_.empty() && (images_.size() > config_.max_images_waiting || image_bytes_ > config_.max_image_bytes)) {
+    image_bytes_ -= images_.front().bgr.total() * images_.front().bgr.elemSize();
+    images_.pop_front();
+    ++health_.images_over_budget;
+  }
 }
 
 void LiveBatchAssembler::on_malformed_frame(std::int64_t receive_ns) {
@@ -193,6 +200,7 @@ SensorBatch LiveBatchAssembler::make_batch(PendingSweep p) {
   batch.nav.assign(first, last);
   const std::int64_t images_end = p.sweep.firings.back().stamp_ns;
   while (!images_.empty() && images_.front().stamp_ns <= images_end) {
+    image_bytes_ -= images_.front().bgr.total() * images_.front().bgr.elemSize();
     batch.images.push_back(std::move(images_.front()));
     images_.pop_front();
   }

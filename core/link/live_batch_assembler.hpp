@@ -36,6 +36,10 @@ struct AssemblerConfig {
   std::int64_t keep_nav_ns = 5'000'000'000;  // navigation history kept
   std::int64_t nav_silence_ns = 2'000'000'000;
   double min_course_speed_mps = 0.5;  // below it a $GPRMC course is not a heading
+  // Decoded images waiting for their sweep: at most this many and this many bytes (one image of
+  // the largest camera a profile may have, 8192 × 8192 × 3); beyond, the oldest go (counted).
+  std::size_t max_images_waiting = 64;
+  std::size_t max_image_bytes = 192U << 20;
 };
 
 class LiveBatchAssembler {
@@ -92,6 +96,7 @@ class LiveBatchAssembler {
   std::deque<PendingSweep> pending_;
   std::deque<NavSample> nav_;
   std::deque<CameraImage> images_;
+  std::size_t image_bytes_ = 0;  // decoded, in images_
   std::map<int, CameraTrack> cameras_;
   std::optional<std::uint64_t> last_nav_sequence_;
   std::int64_t last_nav_datagram_ns_ = 0;  // receive time, 0: never

@@ -437,6 +437,7 @@ LinkHealth RobotLink::health() const {
   h.batches_dropped = batches_.dropped();
   h.datagrams_dropped = datagrams_dropped_;
   h.trust = trust_;
+  h.trust.images_dropped += h.images_over_budget;  // the assembler's budget too
   return h;
 }
 

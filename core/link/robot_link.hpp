@@ -58,7 +58,7 @@ struct RobotLinkConfig {
   AssemblerConfig assembler;
   std::size_t max_batches_waiting = 8;
   std::size_t max_datagrams_waiting = 32768;  // ~1.8 s of HDL-32E packets
-  std::size_t max_image_bytes = 64U << 20;    // decoded images waiting for the assembler
+  std::size_t max_image_bytes = 192U << 20;   // decoded images waiting for the assembler (one 8192 × 8192 × 3)
   // Stamps (navigation, camera frames) are taken from this far before their receive time to
   // this far after it: a robot's clock must be synchronised with the station's.
   std::int64_t max_data_age_ns = 3'000'000'000;

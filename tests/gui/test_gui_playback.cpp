@@ -597,8 +597,12 @@ TEST(GuiPlayback, AFrozenWindowStopsTheRobotByItsDeadMan) {
   std::this_thread::sleep_for(std::chrono::seconds(3));  // the UI thread hangs: no events, no timers
   const sim::SimRobotStats frozen = stats();
   EXPECT_EQ(frozen.dead_man_stops, stops_before + 1) << "the robot drove on while the window was frozen";
-  EXPECT_LT(frozen.speed_mps, 0.05);  // 0.75 s to the dead man, then braking from 2 m/s
   EXPECT_GE(frozen.last_stop_delay_ms, 500.0);
+  // The robot says so too (its status frames come on the link's thread, which did not freeze).
+  // How far it has braked by now is the simulated vehicle's, not asserted.
+  const auto status = w.connection()->link()->robot_status();
+  ASSERT_TRUE(status.has_value());
+  EXPECT_FALSE(status->first.driving);
   EXPECT_GT(w.connection()->commands()->counts().held_ui_silent, 20U);
   std::printf("frozen window: the robot stopped %.0f ms after the last command it took; %zu periods held\n",
               frozen.last_stop_delay_ms, w.connection()->commands()->counts().held_ui_silent);

@@ -346,6 +346,31 @@ TEST(LinkAttack, FramesMeantToExhaustMemoryAreRefusedAndMemoryStaysFlat) {
   EXPECT_EQ(d.count(WarningKind::kUnusableImage), 450U);  // each named, the dropped ones too
 }
 
+// Malformed frames by the hundred thousand (the red team's: 2.6 M one-byte status frames took the
+// station from 92 to 368 MB, each one's warning kept): counted, a few messages of each kind kept.
+TEST(LinkAttack, MalformedFramesByTheHundredThousandKeepTheirMessagesBounded) {
+  const LinkPorts ports = ports_at(21660);
+  const std::vector<std::uint8_t> key = make_link_key();
+  test::FakeRobot robot(key, "rover-7", 44, ports);
+  RobotLink link(keyed(ports, key));
+  std::unique_ptr<TcpConnection> c = robot.listener.accept(5s);
+  ASSERT_TRUE(c);
+  StreamSealer sealer = test::accept_operator(*c, robot.keys, robot.epoch);
+  constexpr std::size_t kFrames = 100'000;
+  std::vector<std::byte> burst;
+  for (std::size_t i = 0; i < kFrames; ++i) {
+    const auto f = sealer.seal(StreamFrameType::kStatus, std::vector<std::byte>(1));
+    burst.insert(burst.end(), f.begin(), f.end());
+  }
+  c->write_all(burst, 10s);
+  ASSERT_TRUE(eventually([&] { return link.diagnostics().count(WarningKind::kBadRecord) >= kFrames; }))
+      << link.diagnostics().count(WarningKind::kBadRecord) << " counted";
+  const Diagnostics d = link.diagnostics();
+  EXPECT_EQ(d.count(WarningKind::kBadRecord), kFrames);
+  EXPECT_LE(d.messages().size(), Diagnostics::kMessagesKeptPerKind * static_cast<std::size_t>(WarningKind::kCount));
+  EXPECT_FALSE(link.robot_status().has_value());
+}
+
 // Another socket — with SO_REUSEADDR and SO_REUSEPORT, as a local user would try — cannot bind
 // a port the station holds; and a port another holds first stops the station with its name.
 TEST(LinkAttack, AnotherSocketCannotTakeAPortAndATakenPortIsNamed) {

@@ -236,6 +236,26 @@ TEST(LiveBatchAssembler, PositionPacketsStandInWithoutANavigationStream) {
   EXPECT_EQ(got.back().nav.back().position_mode, 1);
 }
 
+// Images wait for their sweep; a robot that sends images and no LiDAR (the red team's: 150
+// frames of a 4096 × 4096 camera took the station to 3.9 GB) gets only the budget: the newest 64
+// images, at most max_image_bytes, the rest dropped and counted.
+TEST(LiveBatchAssembler, ImagesWaitingForTheirSweepStayWithinTheBudget) {
+  AssemblerConfig config;
+  config.max_image_bytes = 10 * 16 * 16 * 3;  // ten 16 × 16 images
+  LiveBatchAssembler a(config);
+  for (int i = 0; i < 100; ++i) {
+    a.on_camera(CameraImage{.camera_index = 0, .stamp_ns = 1'000 * kMs + i * kMs, .bgr = cv::Mat(16, 16, CV_8UC3)},
+                static_cast<std::uint32_t>(i), 100, 1'000 * kMs + i * kMs);
+  }
+  EXPECT_EQ(a.health(2'000 * kMs).images_over_budget, 90U);
+  LiveBatchAssembler b;  // the default: 64 images
+  for (int i = 0; i < 100; ++i) {
+    b.on_camera(CameraImage{.camera_index = 0, .stamp_ns = 1'000 * kMs + i * kMs, .bgr = cv::Mat(4, 4, CV_8UC3)},
+                static_cast<std::uint32_t>(i), 100, 1'000 * kMs + i * kMs);
+  }
+  EXPECT_EQ(b.health(2'000 * kMs).images_over_budget, 36U);
+}
+
 TEST(LiveBatchAssembler, ImagesGoWithTheSweepTheyFallInAndLateOnesWithTheNext) {
   sim::SimSource s(short_drive(1.0));
   std::vector<SensorBatch> want;
