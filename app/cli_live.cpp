@@ -29,6 +29,16 @@ std::string trust_line(const LinkTrust& t) {
   return line;
 }
 
+nlohmann::json trust_json(const LinkTrust& t) {
+  return {{"authenticated", t.authenticated}, {"unauthenticated_sensor", t.unauthenticated_sensor},
+          {"robot", t.robot},               {"robot_epoch", t.robot_epoch},
+          {"forged", t.forged},             {"replayed", t.replayed},
+          {"too_far_ahead", t.too_far_ahead}, {"before_session", t.before_session},
+          {"foreign_sender", t.foreign_sender}, {"stale", t.stale},
+          {"handshakes_failed", t.handshakes_failed}, {"frames_forged", t.frames_forged},
+          {"images_dropped", t.images_dropped}, {"thread_faults", t.thread_faults}};
+}
+
 std::string stream_line(const char* name, const StreamHealth& s) {
   char line[256];
   std::snprintf(line, sizeof line, "%-10s %8zu received, %6zu lost (%.2f %%), %6zu refused, %7.1f /s, latency %.1f ms",
@@ -139,7 +149,9 @@ int run_live(const LiveArgs& args) {
                               {"batches_dropped", h.batches_dropped},
                               {"datagrams_dropped", h.datagrams_dropped},
                               {"images_late", h.images_late},
-                              {"images_too_old", h.images_too_old}};
+                              {"images_too_old", h.images_too_old},
+                              {"images_over_budget", h.images_over_budget},
+                              {"trust", trust_json(h.trust)}};
     write_text_file(std::filesystem::path(args.build.out_dir) / "link.json", j.dump(2) + "\n");
   }
   return rc;

@@ -1,5 +1,6 @@
 #include "core/link/robot_link.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 
@@ -114,8 +115,12 @@ bool RobotLink::take_datagram(UdpStream& stream, Datagram& d, const UdpSender& f
       stream.session = session_.load();
     }
     if (!stream.gate) {  // no handshake yet: neither the robot's name nor its session is known
-      const std::lock_guard lock(mutex_);
-      ++trust_.before_session;
+      {
+        const std::lock_guard lock(mutex_);
+        ++trust_.before_session;
+        robot_heard_ = true;  // the robot is up: the stream tries again now, not after its period
+      }
+      wake_.notify_all();
       return false;
     }
     DatagramVerdict verdict = DatagramVerdict::kAccepted;
@@ -205,7 +210,11 @@ void RobotLink::stream_dropped(const std::string& why) {
   last_error_ = why;
   stream_connected_ = false;
   trust_.authenticated = false;
-  wake_.wait_for(lock, config_.reconnect_period, [&] { return stop_.load(); });
+  robot_heard_ = false;
+  // The robot's datagrams before a handshake hurry the next try, but never to more than 20 a second.
+  const auto hurried = std::min<std::chrono::milliseconds>(config_.reconnect_period, std::chrono::milliseconds(50));
+  wake_.wait_for(lock, hurried, [&] { return stop_.load(); });
+  wake_.wait_for(lock, config_.reconnect_period - hurried, [&] { return stop_.load() || robot_heard_; });
 }
 
 void RobotLink::read_stream(TcpConnection& connection, const Endpoint& robot, std::span<std::byte> buffer) {

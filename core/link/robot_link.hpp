@@ -158,6 +158,7 @@ class RobotLink {
   std::optional<RobotProfile> profile_;
   std::shared_ptr<const RigCalibration> rig_;
   bool stream_connected_ = false;
+  bool robot_heard_ = false;  // datagrams came before a handshake: reconnect at once
   std::size_t stream_connects_ = 0;
   std::string last_error_;
   std::size_t batches_out_ = 0;
