@@ -153,7 +153,7 @@ TEST(LinkAttack, ForgedReplayedStaleAndForeignDatagramsAreRefusedAndTheGenuineDr
     }
     if (i == 5) {  // 2,000 Velodyne-shaped datagrams from anywhere
       const std::vector<std::byte> fake(1206, std::byte{0xFF});
-      for (int k = 0; k < 2000; ++k) flood += attacker.send_to(Endpoint{"127.0.0.1", ports.lidar}, fake) ? 1 : 0;
+      for (int k = 0; k < 2000; ++k) flood += attacker.send_to(Endpoint{"127.0.0.1", ports.lidar}, fake) ? 1U : 0U;
     }
   }
   std::vector<SensorBatch> batches;
@@ -341,7 +341,8 @@ TEST(LinkAttack, FramesMeantToExhaustMemoryAreRefusedAndMemoryStaysFlat) {
   EXPECT_EQ(h.trust.stale, 150U);
   EXPECT_EQ(h.camera.received + h.trust.images_dropped, 450U);
   EXPECT_EQ(h.camera.rejected, h.camera.received);  // none decoded
-  EXPECT_LT(rss_after, rss_before + (40U << 20)) << "memory grew by " << (rss_after - rss_before) / 1e6 << " MB";
+  EXPECT_LT(rss_after, rss_before + (40U << 20))
+      << "memory grew by " << static_cast<double>(rss_after - rss_before) / 1e6 << " MB";
   const Diagnostics d = link.diagnostics();
   EXPECT_EQ(d.count(WarningKind::kUnusableImage), 450U);  // each named, the dropped ones too
 }
