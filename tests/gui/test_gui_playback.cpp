@@ -573,6 +573,17 @@ TEST(GuiPlayback, TheStatusBarSaysWhenPlaybackCannotKeepTheSpeed) {
   EXPECT_TRUE(wait_for([&] { return w.shown_pace_warning().isEmpty(); }, 5'000)) << w.shown_pace_warning().toStdString();
 }
 
+// Connects the window to the robot of `o` and waits for its live session (60 s at most).
+::testing::AssertionResult go_live(MainWindow& w, const RobotConnectionOptions& o) {
+  bool opened = false;
+  const QMetaObject::Connection c = QObject::connect(&w, &MainWindow::session_opened, &w, [&] { opened = true; });
+  const bool connected = w.connect_robot(o);
+  if (connected) wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000);
+  QObject::disconnect(c);
+  if (opened) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "no live session: " << w.last_error().toStdString();
+}
+
 // The window's thread frozen for 3 s while W is held (a hung UI, as the attack on the command
 // path): the command sender hears no heartbeat and sends nothing, the robot's dead man stops it;
 // when the window comes back, W still held, it drives again.
@@ -580,15 +591,11 @@ TEST(GuiPlayback, AFrozenWindowStopsTheRobotByItsDeadMan) {
   MainWindow w;
   w.quiet_errors = true;
   w.show();
-  bool opened = false;
-  QObject::connect(&w, &MainWindow::session_opened, &w, [&] { opened = true; });
   RobotConnectionOptions o;
   o.simulated = true;
   o.sim_camera_rate_hz = 0.0;
   o.ports = {.lidar = 21910, .position = 21911, .nav = 21912, .stream = 21913, .command = 21914};
-  ASSERT_TRUE(w.connect_robot(o)) << w.last_error().toStdString();
-  ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000)) << "no live session";
-  ASSERT_TRUE(opened) << w.last_error().toStdString();
+  ASSERT_TRUE(go_live(w, o));
   QKeyEvent press(QEvent::KeyPress, Qt::Key_W, Qt::NoModifier);
   QApplication::sendEvent(&w, &press);
   auto stats = [&] { return *w.connection()->robot_stats(); };
@@ -613,14 +620,10 @@ TEST(GuiPlayback, TheSimulatedRobotDrivesByKeysAndStopsOnTheEmergencyStop) {
   MainWindow w;
   w.quiet_errors = true;
   w.show();
-  bool opened = false;
-  QObject::connect(&w, &MainWindow::session_opened, &w, [&] { opened = true; });
   RobotConnectionOptions o;
   o.simulated = true;
   o.ports = {.lidar = 21900, .position = 21901, .nav = 21902, .stream = 21903, .command = 21904};
-  ASSERT_TRUE(w.connect_robot(o)) << w.last_error().toStdString();
-  ASSERT_TRUE(wait_for([&] { return opened || !w.last_error().isEmpty(); }, 60'000)) << "no live session";
-  ASSERT_TRUE(opened) << w.last_error().toStdString();
+  ASSERT_TRUE(go_live(w, o));
   ASSERT_TRUE(w.session()->info().live);
   ASSERT_NE(w.connection()->commands(), nullptr);
   auto key = [&](int k, QEvent::Type type) {
