@@ -12,6 +12,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/base/timestamp.hpp"
 #include "core/link/datagram_seal.hpp"
 #include "core/link/link_epoch.hpp"
 #include "core/link/nav_datagram.hpp"
@@ -28,11 +29,6 @@ namespace {
 
 using Steady = std::chrono::steady_clock;
 constexpr std::int64_t kRestartPauseNs = 1'500'000'000;
-
-std::int64_t system_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 // The position packet of a navigation sample, as a GPS-synchronised HDL-32E sends it: $GPRMC
 // with the course over ground (clockwise from north, at the sentence's 0.1°).
@@ -478,7 +474,7 @@ struct SimRobot::Impl {
 };
 
 SimRobot::SimRobot(SimRobotConfig config) {
-  if (!config.clock) config.clock = system_now_ns;
+  if (!config.clock) config.clock = wall_clock_ns;
   impl_ = std::make_unique<Impl>(std::move(config));
   RobotProfile& p = impl_->profile;
   p.name = impl_->config.robot_name;

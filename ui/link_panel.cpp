@@ -11,6 +11,7 @@
 #include <QTimer>
 #include <QVBoxLayout>
 
+#include "core/base/timestamp.hpp"
 #include "core/link/link_recording.hpp"
 #include "ui/robot_connection.hpp"
 
@@ -62,8 +63,7 @@ LinkPanel::LinkPanel(QWidget* parent) : QWidget(parent) {
                                        "QPushButton:disabled { background: #d9b3b0; color: #f5f5f5; }"));
   connect(estop_, &QPushButton::toggled, this, [this](bool on) {
     if (on) {
-      estop_since_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                            std::chrono::system_clock::now().time_since_epoch()).count();
+      estop_since_ns_ = wall_clock_ns();
     }
     if (connection_ && connection_->commands()) connection_->commands()->set_emergency_stop(on);
     estop_->setText(on ? tr("STOPPED — click to release") : tr("EMERGENCY STOP (Esc)"));
@@ -208,9 +208,7 @@ void LinkPanel::refresh() {
     return;
   }
   const LinkHealth h = connection_->link()->health();
-  const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               std::chrono::system_clock::now().time_since_epoch())
-                               .count();
+  const std::int64_t now = wall_clock_ns();
   QString html = tr("<b>%1</b> — stream %2 (%3 connections)%4<br>")
                      .arg(QString::fromStdString(connection_->description()),
                           h.stream_connected ? tr("<span style='color:#1b7f3b'>up</span>")

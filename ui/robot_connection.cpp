@@ -3,17 +3,13 @@
 #include <chrono>
 #include <cstdio>
 
+#include "core/base/timestamp.hpp"
 #include "core/base/error.hpp"
 #include "core/link/link_epoch.hpp"
 #include "core/link/link_key.hpp"
 
 namespace terrascope::ui {
 namespace {
-
-std::int64_t system_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 }  // namespace
 
@@ -40,12 +36,12 @@ RobotConnection::RobotConnection(const RobotConnectionOptions& options) : option
     if (key_file.empty() && link.profile) key_file = link.profile->key_file;
     if (!key_file.empty()) link.link_key = read_link_key(key_file);
     if (!options.state_file.empty()) {
-      const LinkEpoch e = next_link_epoch(options.state_file, [] { return system_now_ns(); });
+      const LinkEpoch e = next_link_epoch(options.state_file, wall_clock_ns);
       link.operator_epoch = e.epoch;
       if (!e.warning.empty()) std::fprintf(stderr, "terrascope: %s\n", e.warning.c_str());
     }
   }
-  if (link.operator_epoch == 0) link.operator_epoch = link_epoch_from_clock([] { return system_now_ns(); });
+  if (link.operator_epoch == 0) link.operator_epoch = link_epoch_from_clock(wall_clock_ns);
   link_ = std::make_shared<RobotLink>(link);
   if (robot_) {
     robot_thread_ = std::thread([this] {

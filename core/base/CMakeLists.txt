@@ -3,6 +3,7 @@ terrascope_add_part(base
   SOURCES
     allocator_tuning.cpp
     error.cpp
+    file_sync.cpp
     image_header.cpp
     output_paths.cpp
     process_memory.cpp

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/base/error.hpp"
+#include "core/base/file_sync.hpp"
 
 namespace terrascope {
 namespace fs = std::filesystem;
@@ -75,7 +76,7 @@ void check_output_file(const fs::path& file, std::span<const fs::path> inputs) {
   refuse_inside_inputs(file, inputs);
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw IoError(file.string() + ": a folder, not a file");
-  const fs::path parent = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  const fs::path parent = folder_of(file);
   fs::create_directories(parent, ec);
   if (ec || !fs::is_directory(parent)) {
     throw IoError(file.string() + ": cannot create its folder " + parent.string() + (ec ? ": " + ec.message() : ""));

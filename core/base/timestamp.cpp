@@ -80,4 +80,9 @@ std::string format_seconds(std::int64_t duration_ns) {
   return buf;
 }
 
+std::int64_t wall_clock_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 }  // namespace terrascope

@@ -1,3 +1,4 @@
+#include "core/base/timestamp.hpp"
 #include "core/link/command_sender.hpp"
 
 #include "core/base/error.hpp"
@@ -6,12 +7,7 @@
 namespace terrascope {
 
 CommandSender::CommandSender(CommandSenderConfig config) : config_(std::move(config)) {
-  if (!config_.clock) {
-    config_.clock = [] {
-      return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count();
-    };
-  }
+  if (!config_.clock) config_.clock = wall_clock_ns;
   if (!config_.session) throw ConfigError("command sender: nothing gives the robot's session");
   if (config_.link_key.size() < kMinLinkKeyBytes) throw ConfigError("command sender: the link key is too short");
   last_heartbeat_ns_ = config_.clock();

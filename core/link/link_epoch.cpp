@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "core/base/error.hpp"
+#include "core/base/file_sync.hpp"
 #include "core/link/replay_window.hpp"
 
 namespace terrascope {
@@ -36,8 +37,9 @@ std::optional<std::uint64_t> read_epoch(const std::filesystem::path& path, std::
   return value;
 }
 
-void sync_path(const std::filesystem::path& path, int flags) {
-  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+// fsync of a file written through a stream, which gives no descriptor of its own.
+void sync_file(const std::filesystem::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return;
   ::fsync(fd);
   ::close(fd);
@@ -61,11 +63,11 @@ LinkEpoch next_link_epoch(const std::filesystem::path& state_file, const std::fu
     o.flush();
     if (!o) throw IoError(temp.string() + ": cannot write the link's state");
   }
-  sync_path(temp, O_RDONLY);
+  sync_file(temp);
   std::error_code ec;
   std::filesystem::rename(temp, state_file, ec);
   if (ec) throw IoError(state_file.string() + ": cannot write the link's state: " + ec.message());
-  sync_path(state_file.has_parent_path() ? state_file.parent_path() : ".", O_RDONLY | O_DIRECTORY);
+  sync_folder(folder_of(state_file));
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include <openssl/rand.h>
 
 #include "core/base/error.hpp"
+#include "core/base/file_sync.hpp"
 
 namespace terrascope {
 namespace {
@@ -67,7 +68,7 @@ std::vector<std::uint8_t> read_link_key(const std::filesystem::path& path) {
 
 void write_link_key(const std::filesystem::path& path, std::span<const std::uint8_t> key) {
   check_size(path, key.size());
-  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const std::filesystem::path folder = folder_of(path);
   std::string temp = (folder / ("." + path.filename().string() + ".XXXXXX")).string();
   Fd f{::mkstemp(temp.data())};  // O_EXCL, mode 0600 whatever the umask
   if (f.fd < 0) throw IoError(path.string() + ": cannot create the link key: " + errno_text());
@@ -88,8 +89,7 @@ void write_link_key(const std::filesystem::path& path, std::span<const std::uint
     if (errno == EEXIST) throw IoError(path.string() + ": a file of that name exists already; a link key is never overwritten");
     throw IoError(path.string() + ": cannot create the link key: " + errno_text());
   }
-  Fd dir{::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
-  if (dir.fd >= 0) ::fsync(dir.fd);
+  sync_folder(folder);
 }
 
 }  // namespace terrascope

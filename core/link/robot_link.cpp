@@ -1,3 +1,4 @@
+#include "core/base/timestamp.hpp"
 #include "core/link/robot_link.hpp"
 
 #include <algorithm>
@@ -14,11 +15,6 @@
 namespace terrascope {
 namespace {
 
-std::int64_t system_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 constexpr std::size_t kMaxImagesWaiting = 64;
 
 }  // namespace
@@ -27,7 +23,7 @@ RobotLink::RobotLink(RobotLinkConfig config)
     : config_(std::move(config)),
       assembler_(config_.assembler),
       batches_(config_.max_batches_waiting, OverflowPolicy::kDropOldest) {
-  if (!config_.clock) config_.clock = system_now_ns;
+  if (!config_.clock) config_.clock = wall_clock_ns;
   if (config_.operator_epoch == 0) config_.operator_epoch = link_epoch_from_clock(config_.clock);
   const bool bare_sensor = config_.profile && !config_.profile->sensor_host.empty();
   if (config_.link_key.empty() && !bare_sensor) {

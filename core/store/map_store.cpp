@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/base/timestamp.hpp"
 #include "core/store/map_store_impl.hpp"
 
 namespace terrascope {
@@ -71,7 +72,7 @@ std::uintmax_t file_size_or_zero(const std::filesystem::path& path) {
 }
 
 std::int64_t unix_now() {
-  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return wall_clock_ns() / 1'000'000'000;
 }
 
 }  // namespace

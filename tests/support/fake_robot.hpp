@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/base/timestamp.hpp"
 #include "core/link/datagram_seal.hpp"
 #include "core/link/robot_profile.hpp"
 #include "core/link/robot_stream.hpp"
@@ -40,11 +41,6 @@ inline StreamSealer accept_operator(TcpConnection& c, const LinkKeys& keys, std:
   c.write_all(handshake.on_hello(next_frame(c, reader, std::chrono::seconds(5))), std::chrono::seconds(1));
   handshake.on_auth(next_frame(c, reader, std::chrono::seconds(5)));
   return handshake.robot_frames();
-}
-
-inline std::int64_t system_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace terrascope::test

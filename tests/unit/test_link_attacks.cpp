@@ -20,6 +20,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/base/timestamp.hpp"
 #include "core/base/process_memory.hpp"
 #include "core/link/link_key.hpp"
 #include "core/link/nav_datagram.hpp"
@@ -95,7 +96,7 @@ TEST(LinkAttack, ForgedReplayedStaleAndForeignDatagramsAreRefusedAndTheGenuineDr
   sim::SimConfig config;
   config.duration_s = 1.5;
   config.render_cameras = false;
-  config.start_stamp_ns = test::system_now_ns();
+  config.start_stamp_ns = wall_clock_ns();
   sim::SimSource sim(config);
   test::FakeRobot robot(key, "rover-7", 500, ports);
   RobotLinkConfig link_config = keyed(ports, key);
@@ -239,7 +240,7 @@ TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTak
   const std::string profile_text = format_robot_profile(profile);
   std::vector<std::uint8_t> jpeg;
   cv::imencode(".jpg", cv::Mat(48, 64, CV_8UC3, cv::Scalar(9, 9, 9)), jpeg);
-  CameraFrame camera{.camera_index = 0, .sequence = 0, .stamp_ns = test::system_now_ns(), .jpeg = {}};
+  CameraFrame camera{.camera_index = 0, .sequence = 0, .stamp_ns = wall_clock_ns(), .jpeg = {}};
   for (auto b : jpeg) camera.jpeg.push_back(static_cast<std::byte>(b));
   const std::pair<StreamFrameType, std::vector<std::byte>> kinds[] = {
       {StreamFrameType::kProfile, std::vector<std::byte>(as_bytes_of(profile_text).begin(), as_bytes_of(profile_text).end())},
@@ -255,10 +256,10 @@ TEST(LinkAttack, ForgedReplayedAndHugeStreamFramesEndTheirConnectionAndAreNotTak
     ASSERT_TRUE(eventually([&] { return link.health().stream_connects >= connection && !link.health().stream_connected; }))
         << "connection " << connection << " was not dropped";
   };
-  for (const auto& [type, payload] : kinds) {
+  for (const auto& kind : kinds) {
     std::vector<std::byte> recorded;
     next([&](StreamSealer& sealer) {
-      recorded = sealer.seal(type, payload);
+      recorded = sealer.seal(kind.first, kind.second);
       std::vector<std::byte> forged = recorded;
       forged.back() ^= std::byte{1};  // the tag altered
       return forged;
@@ -319,7 +320,7 @@ TEST(LinkAttack, FramesMeantToExhaustMemoryAreRefusedAndMemoryStaysFlat) {
   std::memcpy(forged_png.data() + 16, &side, 4);
   std::memcpy(forged_png.data() + 20, &side, 4);
   const std::size_t rss_before = resident_set_bytes().value_or(0);
-  const std::int64_t now = test::system_now_ns();
+  const std::int64_t now = wall_clock_ns();
   std::uint32_t sequence = 0;
   for (int round = 0; round < 150; ++round) {
     for (const auto* image : {&png, &forged_png, &big_jpeg}) {

@@ -16,6 +16,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/base/timestamp.hpp"
 #include "core/link/drive_command.hpp"
 #include "core/link/link_recording.hpp"
 #include "core/link/live_batch_assembler.hpp"
@@ -422,7 +423,7 @@ TEST(RobotLink, ReceivesTheStreamAndConnectsAgainWhenItDrops) {
     c.write_all(sealer.seal(StreamFrameType::kProfile, as_bytes_of(profile_text)), std::chrono::seconds(1));
     std::vector<std::uint8_t> jpeg;
     cv::imencode(".jpg", cv::Mat(8, width, CV_8UC3, cv::Scalar(10, 20, 30)), jpeg);
-    CameraFrame f{.camera_index = 0, .sequence = sequence, .stamp_ns = test::system_now_ns(), .jpeg = {}};
+    CameraFrame f{.camera_index = 0, .sequence = sequence, .stamp_ns = wall_clock_ns(), .jpeg = {}};
     for (auto b : jpeg) f.jpeg.push_back(static_cast<std::byte>(b));
     c.write_all(sealer.seal(StreamFrameType::kCameraJpeg, encode_camera_payload(f)), std::chrono::seconds(1));
   };
@@ -476,7 +477,7 @@ TEST(SimRobot, RefusesBadCommandsAndStopsOnTheDeadMan) {
     operator_side.send_to(to, d);
     return d;
   };
-  const auto now_ns = test::system_now_ns;
+  const auto now_ns = wall_clock_ns;
   // 1 s of driving at 20 Hz.
   std::array<std::byte, kDriveCommandBytes> last{};
   for (int i = 0; i < 20; ++i) {
