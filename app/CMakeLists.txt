@@ -1,4 +1,4 @@
-add_executable(terrascope-cli terrascope_cli.cpp cli_register.cpp cli_eval_ground.cpp cli_eval_texture.cpp cli_build.cpp cli_live.cpp
+add_executable(terrascope-cli terrascope_cli.cpp cli_register.cpp cli_eval_ground.cpp cli_eval_odometry.cpp cli_eval_texture.cpp cli_build.cpp cli_live.cpp
   cli_map.cpp)
 target_link_libraries(terrascope-cli PRIVATE terrascope_core terrascope_sim terrascope_gpu CLI11::CLI11 nlohmann_json::nlohmann_json)
 terrascope_set_warnings(terrascope-cli)

@@ -10,6 +10,8 @@
 #include <CLI/CLI.hpp>
 
 #include "core/export/terrain_exports.hpp"
+#include "core/export/tum_trajectory.hpp"
+#include "core/odometry/navigated_source.hpp"
 #include "app/cli_output.hpp"
 #include "app/cli_enum_options.hpp"
 #include "core/pipeline/build_summary.hpp"
@@ -49,6 +51,15 @@ void add_terrain_options(CLI::App& cmd, BuildArgs& args) {
   cmd.add_option("--top-view", args.top_view_path, "Also write an orthographic top-down image (PNG)");
   add_ground_method_option(cmd, args.method);
   add_attitude_smoothing_option(cmd, args.attitude_smoothing);
+  add_navigation_option(cmd, args.navigation);
+  cmd.add_option("--gnss-from-ins", args.gnss_from_ins.rate_hz,
+                 "Turn the source's INS into GNSS fixes at this rate (Hz) before mapping: position only, with "
+                 "--gnss-sigma of noise (to try the fusion on a log with an INS)")
+      ->check(CLI::Range(0.01, 100.0));
+  cmd.add_option("--gnss-sigma", args.gnss_from_ins.sigma_m, "The noise (m, per axis) of --gnss-from-ins's fixes")
+      ->check(CLI::Range(0.0, 100.0));
+  cmd.add_option("--trajectory", args.trajectory_path,
+                 "Also write the sweeps' poses to this file (TUM: t x y z qx qy qz qw per mapped sweep)");
   add_texture_option(cmd, args.texture,
                      "Node textures painted by the GL compute shader (gl), the CPU (cpu), GL when a GL 4.3 context "
                      "can be had (auto, the default), or not at all (off: the color mesh only)");
@@ -95,6 +106,16 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args, std::optional<In
   return open_log(*kind, args.input, SourceOptions{.load_images = !args.no_color});
 }
 
+TrajectoryEntry trajectory_entry(const BatchReport& r) {
+  TrajectoryEntry e{.index = r.index, .stamp_ns = r.stamp_ns, .T_world_lidar = r.registration.T_world_lidar,
+                    .why_not = {}, .placed_by = to_string(r.source.placement.by)};
+  if (r.registration.rejected) {
+    e.T_world_lidar.reset();
+    e.why_not = std::string(to_string(r.registration.rejection));
+  }
+  return e;
+}
+
 void sample_memory(BuildSummary& summary, const BatchReport* report) {
   if (const auto rss = resident_set_bytes()) {
     summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
@@ -126,7 +147,7 @@ const std::vector<std::string>& terrain_output_names() {
 
 void check_build_outputs(const BuildArgs& args, const std::vector<fs::path>& inputs) {
   if (!args.out_dir.empty()) prepare_output_folder(args.out_dir, inputs, args.force, terrain_output_names());
-  for (const std::string& file : {args.map_path, args.top_view_path, args.color_mesh_top_view_path}) {
+  for (const std::string& file : {args.map_path, args.top_view_path, args.color_mesh_top_view_path, args.trajectory_path}) {
     if (!file.empty()) check_output_file(file, inputs);
   }
 }
@@ -156,6 +177,16 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
                       const std::function<void(const BatchReport&)>& also) {
   BatchSource* source = &source_ref;
   const fs::path out_dir(args.out_dir);
+  // LiDAR odometry in front of the pipeline: the batches come placed by it.
+  std::optional<odometry::NavigatedSource> navigated;
+  if (args.navigation != odometry::NavigationMode::kIns || args.gnss_from_ins.rate_hz > 0.0) {
+    odometry::NavigatorConfig navigator;
+    navigator.gnss_from_ins = args.gnss_from_ins;
+    navigator.gnss_from_ins.seed = args.seed;
+    navigated.emplace(source_ref, args.navigation, navigator);
+    source = &*navigated;
+  }
+  std::vector<TrajectoryEntry> trajectory;
 
   PipelineConfig config;
   config.mode = mode;
@@ -185,6 +216,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
   double next_rss_s = 0.0;
   const PipelineTotals totals = pipeline.run([&](const BatchReport& report) {
     summary.add(report);
+    if (!args.trajectory_path.empty()) trajectory.push_back(trajectory_entry(report));
     if (!args.quiet) std::printf("%s\n", format_build_line(report, summary.first_stamp_ns, summary.voxels_registered).c_str());
     if (report.store.durable && !args.quiet) {
       // What a supervisor (or the crash test) may rely on: this batch is in the map file.
@@ -233,6 +265,23 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
     }
   }
   std::printf("%s", summary.to_text().c_str());
+  if (navigated && navigated->mode() != odometry::NavigationMode::kIns) {
+    const odometry::NavigatorCounts c = navigated->counts();
+    std::printf("navigation: %s\n", std::string(odometry::to_string(navigated->mode())).c_str());
+    std::printf("odometry: %zu sweeps, %zu registered (%zu degenerate), %zu with too few points, %zu failed, "
+                "%zu out of time order\n",
+                c.sweeps, c.registered, c.degenerate, c.too_few_points, c.failed, c.time_not_increasing);
+    if (navigated->mode() == odometry::NavigationMode::kFused) {
+      const odometry::FusionCounts f = navigated->fusion_counts();
+      std::printf("fusion: %zu fixes, %zu accepted, %zu rejected, %zu resyncs; %zu attitudes\n", f.fixes,
+                  f.fixes_accepted, f.fixes_rejected, f.resyncs, f.attitudes);
+    }
+  }
+  if (!args.trajectory_path.empty()) {
+    const auto& world = pipeline.registration().world();
+    write_tum_trajectory(args.trajectory_path, world ? std::optional<Geodetic>(world->anchor()) : std::nullopt, trajectory);
+    std::printf("wrote %s\n", args.trajectory_path.c_str());
+  }
 
   if (!args.out_dir.empty()) write_text_file(out_dir / "summary.json", summary.to_json());
   if (!args.out_dir.empty()) std::printf("wrote %s\n", (out_dir / "summary.json").c_str());

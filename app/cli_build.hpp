@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include "core/odometry/gnss_from_ins.hpp"
+#include "core/odometry/navigation_mode.hpp"
 #include "core/pipeline/terrain_pipeline.hpp"
 #include "gpu/texture_backend.hpp"
 
@@ -39,6 +41,10 @@ struct BuildArgs {
   AttitudeSmoothing attitude_smoothing = TrajectoryConfig{}.attitude_smoothing;
   gpu::TextureBackend texture = gpu::TextureBackend::kAuto;
   std::string color_mesh_top_view_path;  // the color mesh's top view, for comparisons
+  // What places the sweeps (docs/odometry.md): the source's INS, LiDAR odometry, or both.
+  odometry::NavigationMode navigation = odometry::NavigationMode::kAuto;
+  odometry::GnssFromIns gnss_from_ins;  // --gnss-from-ins HZ --gnss-sigma M
+  std::string trajectory_path;  // the sweeps' poses, TUM format
   bool no_color = false;
   bool quiet = false;
   bool force = false;  // replace an earlier run's outputs in --out

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/geometry/pose.hpp"
+#include "core/odometry/navigation_mode.hpp"
 #include "core/store/map_store.hpp"
 #include "core/store/store_codec.hpp"
 #include "core/terrain/ground_segmentation.hpp"
@@ -40,6 +41,18 @@ inline void add_attitude_smoothing_option(CLI::App& cmd, AttitudeSmoothing& valu
       cmd, "--attitude-smoothing", value,
       {{"off", AttitudeSmoothing::kOff}, {"tilt", AttitudeSmoothing::kTilt}, {"full", AttitudeSmoothing::kFull}},
       "Smooth the navigation's attitude: off, tilt (roll and pitch, the default) or full (heading too)");
+}
+
+inline void add_navigation_option(CLI::App& cmd, odometry::NavigationMode& value) {
+  add_enum_option(cmd, "--navigation", value,
+                  {{"auto", odometry::NavigationMode::kAuto},
+                   {"ins", odometry::NavigationMode::kIns},
+                   {"lidar", odometry::NavigationMode::kLidar},
+                   {"fused", odometry::NavigationMode::kFused}},
+                  "What places the sweeps: ins (the source's INS as it stands), lidar (LiDAR odometry, anchored on "
+                  "the source's navigation at the first sweep, none used after it), fused (LiDAR odometry with every "
+                  "GNSS fix and attitude the source has) or auto (the default: ins when the source has an INS pose at "
+                  ">= 10 Hz, else fused when it has fixes, else lidar)");
 }
 
 inline void add_ground_method_option(CLI::App& cmd, GroundMethod& value) {

@@ -8,6 +8,7 @@
 
 #include "app/cli_build.hpp"
 #include "app/cli_eval_ground.hpp"
+#include "app/cli_eval_odometry.hpp"
 #include "app/cli_eval_texture.hpp"
 #include "app/cli_live.hpp"
 #include "app/cli_map.hpp"
@@ -41,6 +42,8 @@ int main(int argc, char** argv) {
   terrascope::cli::add_build_command(app, build_args);
   terrascope::cli::EvalGroundArgs eval_ground_args;
   terrascope::cli::add_eval_ground_command(app, eval_ground_args);
+  terrascope::cli::EvalOdometryArgs eval_odometry_args;
+  terrascope::cli::add_eval_odometry_command(app, eval_odometry_args);
   terrascope::cli::EvalTextureArgs eval_texture_args;
   terrascope::cli::add_eval_texture_command(app, eval_texture_args);
   terrascope::cli::LiveArgs live_args;
@@ -54,6 +57,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("register")) return terrascope::cli::run_register(register_args);
     if (app.got_subcommand("build")) return terrascope::cli::run_build(build_args);
     if (app.got_subcommand("eval-ground")) return terrascope::cli::run_eval_ground(eval_ground_args);
+    if (app.got_subcommand("eval-odometry")) return terrascope::cli::run_eval_odometry(eval_odometry_args);
     if (app.got_subcommand("eval-texture")) return terrascope::cli::run_eval_texture(eval_texture_args);
     if (app.got_subcommand(gl_info)) return run_gl_info();
     if (app.got_subcommand(live)) return terrascope::cli::run_live(live_args);

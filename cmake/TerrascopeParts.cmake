@@ -2,17 +2,18 @@
 # (cmake/CheckLayers.cmake, test `layers.*`) checks against. A part may use only parts listed
 # before it, and of those only the ones it names (and what they use in turn); core/ never uses
 # Qt, VTK or GL. docs/architecture.md §2 draws this table.
-set(TERRASCOPE_PARTS base geometry sensors logs terrain store export link pipeline eval)
+set(TERRASCOPE_PARTS base geometry sensors odometry logs terrain store export link pipeline eval)
 
 set(TERRASCOPE_USES_base "")               # errors, queues, text and time parsing, worker pool, memory
 set(TERRASCOPE_USES_geometry base)         # voxel and node keys, geodesy, poses and trajectories, calibration
 set(TERRASCOPE_USES_sensors geometry)      # sensor batches, Velodyne packets and decoding, NMEA
+set(TERRASCOPE_USES_odometry sensors)      # LiDAR odometry (deskew, ICP on a local voxel map), fusion with GNSS/IMU
 set(TERRASCOPE_USES_logs sensors)          # recorded logs: pcap files, KITTI raw drives
 set(TERRASCOPE_USES_terrain sensors)       # flag map, registration, segmentation, PDB, MDB, TDB, occlusion
 set(TERRASCOPE_USES_store terrain)         # the SQLite map file, its codecs, paging, terrain at time t
 set(TERRASCOPE_USES_export terrain)        # PLY, glTF, OBJ, top views
 set(TERRASCOPE_USES_link logs)             # sockets, the robot link and its streams, commands, recordings
-set(TERRASCOPE_USES_pipeline store export link)  # the threaded pipeline, its stages, sources, map exports, summaries
+set(TERRASCOPE_USES_pipeline store export link odometry)  # the threaded pipeline, its stages, sources, map exports, summaries
 set(TERRASCOPE_USES_eval terrain)          # ground and texture evaluation against a ground truth
 
 # The folders beside core/ that the check knows: what of core/ (and each other) they may use.

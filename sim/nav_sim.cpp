@@ -29,7 +29,10 @@ double gaussian(std::uint64_t seed, std::uint64_t k, std::uint64_t channel) {
 }  // namespace
 
 NavSimulator::NavSimulator(NavSimConfig config, const LocalTangentPlane& world, std::int64_t start_ns)
-    : config_(config), world_(world), start_ns_(start_ns), period_ns_(std::llround(1e9 / config.rate_hz)) {}
+    : config_(config),
+      world_(world),
+      start_ns_(start_ns),
+      period_ns_(std::llround(1e9 / (config.kind == NavKind::kGprmc ? config.gnss_rate_hz : config.rate_hz))) {}
 
 std::int64_t NavSimulator::sample_time_ns(std::int64_t k) const { return start_ns_ + k * period_ns_; }
 
@@ -65,8 +68,11 @@ std::vector<NavGlitch> NavSimulator::glitches_between(std::int64_t begin_ns, std
   return out;
 }
 
-std::optional<NavSample> NavSimulator::measure(std::int64_t k, const Eigen::Isometry3d& T_world_imu) const {
+std::optional<NavSample> NavSimulator::measure(std::int64_t k, const Eigen::Isometry3d& T_world_imu,
+                                               const Eigen::Vector3d& velocity_mps) const {
+  if (config_.kind == NavKind::kNone) return std::nullopt;
   const std::int64_t t = sample_time_ns(k);
+  if (config_.kind == NavKind::kGprmc) return measure_fix(k, t, T_world_imu, velocity_mps);
   Eigen::Vector3d p = T_world_imu.translation();
   Eigen::Vector3d rpy = oxts_from_attitude(T_world_imu.linear());
   const auto uk = static_cast<std::uint64_t>(k);
@@ -93,6 +99,38 @@ std::optional<NavSample> NavSimulator::measure(std::int64_t k, const Eigen::Isom
   n.pos_accuracy_m = config_.position_sigma_m;
   n.num_satellites = 11;
   n.position_mode = 5;
+  return n;
+}
+
+std::optional<NavSample> NavSimulator::measure_fix(std::int64_t k, std::int64_t t, const Eigen::Isometry3d& T_world_imu,
+                                                   const Eigen::Vector3d& velocity_mps) const {
+  const auto uk = static_cast<std::uint64_t>(k);
+  Eigen::Vector3d p = T_world_imu.translation();
+  p.x() += gaussian(config_.seed, uk, 0) * config_.gnss_sigma_m;
+  p.y() += gaussian(config_.seed, uk, 1) * config_.gnss_sigma_m;
+  for (const NavGlitch& g : glitches_between(t, t + 1)) {
+    if (g.kind == NavGlitchKind::kDropout) return std::nullopt;
+    if (g.kind == NavGlitchKind::kJump) {
+      const double a = 2.0 * std::numbers::pi * unit(mix(config_.seed, static_cast<std::uint64_t>(g.begin_ns)));
+      p += config_.jump_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+    }
+  }
+  const Geodetic g = world_.to_geodetic(p);
+  NavSample n;
+  n.stamp_ns = t;
+  n.lat_deg = g.lat_deg;
+  n.lon_deg = g.lon_deg;
+  n.content = nav_content::kHorizontal | nav_content::kVelocity;
+  n.vel_east_mps = velocity_mps.x();
+  n.vel_north_mps = velocity_mps.y();
+  const double speed = velocity_mps.head<2>().norm();
+  if (speed >= 0.5) {
+    // The course over ground, as a heading in OXTS's convention (0 = east, counter-clockwise).
+    n.yaw_rad = std::atan2(velocity_mps.y(), velocity_mps.x()) + gaussian(config_.seed, uk, 6) * config_.course_sigma_rad;
+    n.content |= nav_content::kCourse;
+  }
+  n.num_satellites = 8;
+  n.position_mode = 1;
   return n;
 }
 

@@ -14,8 +14,17 @@
 
 namespace terrascope::sim {
 
+// What the simulated robot navigates with: a GPS/IMU (the whole pose at rate_hz), a GPS receiver
+// alone giving $GPRMC fixes (horizontal position with gnss_sigma_m of noise, the course over
+// ground while moving, no altitude or attitude, at gnss_rate_hz), or nothing.
+enum class NavKind : std::uint8_t { kIns, kGprmc, kNone };
+
 struct NavSimConfig {
-  double rate_hz = 100.0;
+  NavKind kind = NavKind::kIns;
+  double rate_hz = 100.0;  // the INS's
+  double gnss_rate_hz = 1.0;
+  double gnss_sigma_m = 2.0;
+  double course_sigma_rad = 0.01;  // of a fix's course
   double position_sigma_m = 0.02;   // horizontal, per axis
   double altitude_sigma_m = 0.04;
   double attitude_sigma_rad = 0.0005;
@@ -41,14 +50,18 @@ class NavSimulator {
   // Sample times are start + k / rate.
   std::int64_t sample_time_ns(std::int64_t k) const;
   std::int64_t sample_index_at_or_after(std::int64_t t_ns) const;
-  // The sample measured at sample_time_ns(k) of a vehicle whose true pose is T_world_imu;
-  // nothing during a dropout.
-  std::optional<NavSample> measure(std::int64_t k, const Eigen::Isometry3d& T_world_imu) const;
+  // The sample measured at sample_time_ns(k) of a vehicle whose true pose is T_world_imu and
+  // velocity (ENU) `velocity_mps`; nothing during a dropout, nothing ever with kNone. A $GPRMC
+  // fix (kGprmc) takes its course from the velocity.
+  std::optional<NavSample> measure(std::int64_t k, const Eigen::Isometry3d& T_world_imu,
+                                   const Eigen::Vector3d& velocity_mps = Eigen::Vector3d::Zero()) const;
   // The glitches that overlap [begin, end).
   std::vector<NavGlitch> glitches_between(std::int64_t begin_ns, std::int64_t end_ns) const;
 
  private:
   std::optional<NavGlitch> glitch_in_second(std::int64_t second, NavGlitchKind kind) const;
+  std::optional<NavSample> measure_fix(std::int64_t k, std::int64_t t, const Eigen::Isometry3d& T_world_imu,
+                                       const Eigen::Vector3d& velocity_mps) const;
 
   NavSimConfig config_;
   LocalTangentPlane world_;

@@ -69,7 +69,9 @@ std::vector<NavSample> SimSource::nav_between(std::int64_t begin_ns, std::int64_
   std::vector<NavSample> out;
   for (std::int64_t k = nav_.sample_index_at_or_after(begin_ns); nav_.sample_time_ns(k) <= end_ns; ++k) {
     const std::int64_t t = nav_.sample_time_ns(k);
-    if (auto s = nav_.measure(k, vehicle_->T_world_imu(t))) out.push_back(*s);
+    // The velocity over the last 20 ms (what a GPS receiver's course is made of).
+    const Eigen::Vector3d velocity = (vehicle_->T_world_imu(t).translation() - vehicle_->T_world_imu(t - 20'000'000).translation()) / 0.02;
+    if (auto s = nav_.measure(k, vehicle_->T_world_imu(t), velocity)) out.push_back(*s);
   }
   return out;
 }

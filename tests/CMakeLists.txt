@@ -11,6 +11,11 @@ add_executable(terrascope_core_tests
   unit/test_geodesy.cpp
   unit/test_pose.cpp
   unit/test_pose_sanity.cpp
+  unit/test_lidar_odometry.cpp
+  unit/test_kitti_odometry.cpp
+  unit/test_pose_fusion.cpp
+  unit/test_odometry_eval.cpp
+  unit/test_tum_trajectory.cpp
   unit/test_bounded_queue.cpp
   unit/test_playback_pacer.cpp
   unit/test_drive_command.cpp

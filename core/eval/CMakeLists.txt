@@ -2,4 +2,5 @@
 terrascope_add_part(eval
   SOURCES
     ground_eval.cpp
+    odometry_eval.cpp
     texture_eval.cpp)

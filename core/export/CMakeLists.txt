@@ -8,5 +8,6 @@ terrascope_add_part(export
     terrain_ply.cpp
     texture_image.cpp
     top_view.cpp
+    tum_trajectory.cpp
     export_colors.hpp
   PRIVATE opencv_imgproc opencv_imgcodecs TinyGLTF::TinyGLTF)

@@ -19,6 +19,7 @@ struct SourceBatchStats {
   double read_ms = 0.0;             // reading and decoding the batch
   std::size_t packets = 0;          // the sensor packets of the batch (SensorBatch::packets)
   std::size_t batches_dropped = 0;  // live: dropped before this one, the terrain stage lagging
+  SweepPlacement placement;         // what placed the sweep (the source's navigation or the odometry)
 };
 
 struct TextureBatchStats {

@@ -21,6 +21,14 @@ void BuildSummary::add(const BatchReport& r) {
   images_used += r.terrain.images_used;
   images_skipped += r.terrain.images_skipped;
   batches_rejected += r.registration.rejected ? 1 : 0;
+  const SweepPlacement& placed = r.source.placement;
+  placed_by_ins += placed.by == PlacedBy::kSourceNavigation ? 1U : 0U;
+  placed_by_lidar += placed.by == PlacedBy::kLidarOdometry ? 1U : 0U;
+  placed_by_fused += placed.by == PlacedBy::kFused ? 1U : 0U;
+  if (placed.by != PlacedBy::kSourceNavigation) {
+    odometry_degenerate += placed.degenerate ? 1U : 0U;
+    odometry_unregistered += placed.registered ? 0U : 1U;
+  }
   batches_empty += r.registration.points_sensed == 0 ? 1 : 0;
   log_duration_s = static_cast<double>(r.stamp_ns - first_stamp_ns) * 1e-9;
   times.read_ms.push_back(r.source.read_ms);
@@ -165,6 +173,8 @@ std::string BuildSummary::to_json() const {
   j["batches_rejected"] = batches_rejected;
   j["batches_dropped"] = batches_dropped;
   j["batches_empty"] = batches_empty;
+  j["placed_by"] = {{"ins", placed_by_ins}, {"lidar", placed_by_lidar}, {"fused", placed_by_fused}};
+  j["odometry"] = {{"degenerate", odometry_degenerate}, {"unregistered", odometry_unregistered}};
   j["nodes"] = nodes;
   j["ground_cells"] = ground_cells;
   j["warnings"] = warnings;
@@ -212,6 +222,13 @@ std::string BuildSummary::to_text() const {
       median(times.color_mesh_ms), median(times.occlusion_ms), median(times.visibility_ms), median(times.texture_ms),
       wall_s, real_time_factor());
   std::string text = buf;
+  if (placed_by_lidar + placed_by_fused > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "  placed by: ins %zu, lidar odometry %zu, fused %zu batches; odometry degenerate %zu, "
+                  "not registered %zu\n",
+                  placed_by_ins, placed_by_lidar, placed_by_fused, odometry_degenerate, odometry_unregistered);
+    text += buf;
+  }
   const double hidden = vertex_views > 0 ? 100.0 * static_cast<double>(vertex_views_occluded) / static_cast<double>(vertex_views) : 0.0;
   std::snprintf(buf, sizeof buf,
                 "  occlusion: %llu voxels took a lesser view or none; %.1f %% of vertex views hidden; %llu images saw "

@@ -33,6 +33,10 @@ struct BuildSummary {
   std::size_t batches_rejected = 0;
   std::size_t batches_dropped = 0;
   std::size_t batches_empty = 0;  // no points at all
+  // What placed the batches (SweepPlacement): the source's navigation, LiDAR odometry, fused;
+  // and of the odometry's, those it registered degenerate or could not register.
+  std::size_t placed_by_ins = 0, placed_by_lidar = 0, placed_by_fused = 0;
+  std::size_t odometry_degenerate = 0, odometry_unregistered = 0;
   std::size_t nodes = 0;
   std::size_t ground_cells = 0;  // MDB vertices measured
   std::size_t warnings = 0;

@@ -43,7 +43,8 @@ StageWork TerrainStage::process(const ReadBatch& item, std::size_t dropped, Terr
   BatchReport& report = work.report.emplace();
   report.index = batch.index;
   report.stamp_ns = batch.stamp_ns;
-  report.source = {.read_ms = item.read_ms, .packets = batch.packets, .batches_dropped = dropped};
+  report.source = {.read_ms = item.read_ms, .packets = batch.packets, .batches_dropped = dropped,
+                   .placement = batch.placement};
   const BatchRegistration r = registration_.process(batch);
   report.registration = r;
   report.terrain = terrain_.add(batch, r, registration_.trajectory(), &diagnostics_);

@@ -25,6 +25,9 @@ std::optional<NavSample> RmcNavigation::add(const PositionPacket& p, std::int64_
     n.vel_east_mps = fix.speed_mps * std::sin(course);
   }
   n.position_mode = 1;  // a GPS fix (RMC says no more)
+  n.content = nav_content::kHorizontal;
+  if (moving && fix.speed_mps >= min_course_speed_mps_) n.content |= nav_content::kCourse;
+  if (moving) n.content |= nav_content::kVelocity;
   return n;
 }
 

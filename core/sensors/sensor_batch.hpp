@@ -42,6 +42,30 @@ struct CameraImage {
   cv::Mat bgr;  // 8-bit, 3 channels; empty when images were not loaded
 };
 
+// What placed a batch's sweep: the source's own navigation as it came, or LiDAR odometry
+// (alone, or fused with the source's GNSS/IMU) whose poses replaced it (docs/odometry.md).
+enum class PlacedBy : std::uint8_t { kSourceNavigation, kLidarOdometry, kFused };
+
+// "ins", "lidar", "fused": the `--navigation` names.
+inline const char* to_string(PlacedBy by) {
+  switch (by) {
+    case PlacedBy::kSourceNavigation: return "ins";
+    case PlacedBy::kLidarOdometry: return "lidar";
+    case PlacedBy::kFused: return "fused";
+  }
+  return "?";
+}
+
+struct SweepPlacement {
+  PlacedBy by = PlacedBy::kSourceNavigation;
+  bool registered = false;      // odometry: the sweep was registered (else its pose is predicted)
+  bool degenerate = false;      // odometry: a direction the sweep's surfaces barely constrain
+  std::uint8_t status = 0;      // odometry: its SweepStatus
+  double constraint = 0.0;      // odometry: the weakest direction's share of the surface normals
+  double rms_residual_m = 0.0;  // odometry: of ICP's correspondences
+  double position_sigma_m = 0.0;  // fused: the estimate's horizontal standard deviation (0: none)
+};
+
 struct SensorBatch {
   std::size_t index = 0;      // position in the source, 0-based
   std::int64_t stamp_ns = 0;  // the batch's reference time (the sweep's time)
@@ -54,6 +78,7 @@ struct SensorBatch {
   std::vector<NavSample> nav_ahead;
   std::shared_ptr<const RigCalibration> rig;
   std::size_t packets = 0;  // sensor data packets the sweep was decoded from (0: not from packets)
+  SweepPlacement placement;
 };
 
 }  // namespace terrascope

@@ -65,3 +65,10 @@ target_link_libraries(terrascope_bench_link PRIVATE terrascope_core terrascope_s
 terrascope_set_warnings(terrascope_bench_link)
 add_test(NAME bench.link_smoke COMMAND terrascope_bench_link --benchmark_filter=times/rate:10/sealed:1 --benchmark_min_time=0.01)
 set_tests_properties(bench.link_smoke PROPERTIES PASS_REGULAR_EXPRESSION "link/receive_hdl32e_times/rate:10/sealed:1")
+
+add_executable(terrascope_bench_odometry bench_odometry.cpp kitti_bench_data.cpp bench_main.cpp)
+target_link_libraries(terrascope_bench_odometry PRIVATE terrascope_core benchmark::benchmark)
+target_compile_definitions(terrascope_bench_odometry PRIVATE TERRASCOPE_DATA_DIR="${TERRASCOPE_DATA_DIR}")
+terrascope_set_warnings(terrascope_bench_odometry)
+add_test(NAME bench.odometry_smoke COMMAND terrascope_bench_odometry --benchmark_filter=plane --benchmark_min_time=0.01)
+set_tests_properties(bench.odometry_smoke PROPERTIES PASS_REGULAR_EXPRESSION "odometry/kitti_hdl64e_sweep/plane|KITTI sample not found")
