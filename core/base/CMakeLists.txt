@@ -11,6 +11,7 @@ terrascope_add_part(base
     timestamp.cpp
     worker_pool.cpp
     bounded_queue.hpp
+    hash_mix.hpp
     median.hpp
     wire_bytes.hpp
   PUBLIC Threads::Threads)

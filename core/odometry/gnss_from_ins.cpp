@@ -4,24 +4,16 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/base/hash_mix.hpp"
 #include "core/geometry/geodesy.hpp"
 
 namespace terrascope::odometry {
 namespace {
 
-std::uint64_t mix(std::uint64_t k) {
-  k ^= k >> 30;
-  k *= 0xbf58476d1ce4e5b9ULL;
-  k ^= k >> 27;
-  k *= 0x94d049bb133111ebULL;
-  k ^= k >> 31;
-  return k;
-}
-
 // A standard normal value drawn from (seed, stamp, axis) alone (Box–Muller).
 double normal(std::uint64_t seed, std::int64_t stamp_ns, std::uint64_t axis) {
-  const std::uint64_t a = mix(seed ^ mix(static_cast<std::uint64_t>(stamp_ns) ^ mix(axis * 2 + 1)));
-  const std::uint64_t b = mix(a + 0x9e3779b97f4a7c15ULL);
+  const std::uint64_t a = mix64(seed ^ mix64(static_cast<std::uint64_t>(stamp_ns) ^ mix64(axis * 2 + 1)));
+  const std::uint64_t b = mix64(a + 0x9e3779b97f4a7c15ULL);
   const double u1 = (static_cast<double>(a >> 11) + 1.0) / 9007199254740993.0;  // (0, 1]
   const double u2 = static_cast<double>(b >> 11) / 9007199254740992.0;
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);

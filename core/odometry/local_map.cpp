@@ -5,19 +5,12 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "core/base/hash_mix.hpp"
+
 namespace terrascope::odometry {
 namespace {
 
 constexpr std::int32_t kReach = 1 << 20;  // voxel indices within ±2^20 pack into 21 bits each
-
-std::uint64_t mix(std::uint64_t k) {
-  k ^= k >> 33;
-  k *= 0xff51afd7ed558ccdULL;
-  k ^= k >> 33;
-  k *= 0xc4ceb9fe1a85ec53ULL;
-  k ^= k >> 33;
-  return k;
-}
 
 }  // namespace
 
@@ -40,7 +33,7 @@ std::uint64_t LocalMap::pack(const Eigen::Vector3i& i) {
 }
 
 std::uint32_t LocalMap::find(std::uint64_t key) const {
-  for (std::uint64_t slot = mix(key) & mask_;; slot = (slot + 1) & mask_) {
+  for (std::uint64_t slot = mix64(key) & mask_;; slot = (slot + 1) & mask_) {
     const std::uint32_t v = table_[slot];
     if (v == kEmpty) return kEmpty;
     if (voxels_[v].key == key) return v;
@@ -48,7 +41,7 @@ std::uint32_t LocalMap::find(std::uint64_t key) const {
 }
 
 void LocalMap::insert_slot(std::uint64_t key, std::uint32_t voxel) {
-  std::uint64_t slot = mix(key) & mask_;
+  std::uint64_t slot = mix64(key) & mask_;
   while (table_[slot] != kEmpty) slot = (slot + 1) & mask_;
   table_[slot] = voxel;
 }
