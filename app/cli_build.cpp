@@ -179,12 +179,19 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
   const fs::path out_dir(args.out_dir);
   // LiDAR odometry in front of the pipeline: the batches come placed by it.
   std::optional<odometry::NavigatedSource> navigated;
-  if (args.navigation != odometry::NavigationMode::kIns || args.gnss_from_ins.rate_hz > 0.0) {
+  {
+    // Always in front: with an INS (auto, ins) it hands the batches on untouched.
     odometry::NavigatorConfig navigator;
     navigator.gnss_from_ins = args.gnss_from_ins;
     navigator.gnss_from_ins.seed = args.seed;
     navigated.emplace(source_ref, args.navigation, navigator);
     source = &*navigated;
+    if (mode == SourceMode::kLog) {
+      if (const std::string missing = navigated->missing_navigation(); !missing.empty()) {
+        std::fprintf(stderr, "build: %s\n", missing.c_str());
+        return 2;
+      }
+    }
   }
   std::vector<TrajectoryEntry> trajectory;
 

@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "core/odometry/navigation_mode.hpp"
+
 namespace CLI {
 class App;
 }
@@ -17,6 +19,8 @@ struct RegisterArgs {
   std::string ply_path;
   double voxel_size_m = 0.0;  // 0: the FlagMapConfig default
   bool quiet = false;         // no per-batch lines
+  odometry::NavigationMode navigation = odometry::NavigationMode::kAuto;
+  std::string trajectory_path;
 };
 
 void add_register_command(CLI::App& app, RegisterArgs& args);

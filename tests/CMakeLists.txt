@@ -104,6 +104,10 @@ add_test(NAME cli.register
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_out
           -DDATA=${TERRASCOPE_DATA_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/register.cmake)
 
+add_test(NAME cli.odometry
+  COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_odometry_out
+          -DDATA=${TERRASCOPE_DATA_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/odometry.cmake)
+
 add_test(NAME cli.build
   COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:terrascope-cli> -DSIM=$<TARGET_FILE:terrascope-sim>
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_build_out -DDATA=${TERRASCOPE_DATA_DIR}

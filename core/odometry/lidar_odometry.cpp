@@ -184,7 +184,8 @@ SweepEstimate LidarOdometry::process(const SweepInput& sweep) {
   const double sigma = threshold();
   const IcpOptions options{.max_distance_m = 3.0 * sigma, .kernel_m = sigma / 3.0,
                            .max_iterations = config_.max_iterations, .convergence = config_.convergence,
-                           .plane_min_thinness = config_.plane_min_thinness};
+                           .plane_min_thinness = config_.plane_min_thinness,
+                           .line_max_planarity = config_.line_max_planarity};
   const IcpResult icp = register_to_map(prepared.source_points, map_, predicted, options);
   out.quality.iterations = icp.iterations;
   out.quality.correspondences = icp.correspondences;

@@ -45,6 +45,12 @@ struct OdometryConfig {
   // voxels planar ≥ 0.1 count; point-to-point everywhere (KISS-ICP's) 59 % — the simulated
   // rings, exact and on open ground, move with the sensor and hold it back.
   double plane_min_thinness = 0.7;
+  // A thin voxel less planar than this is one ring's arc (a line): no correspondence. The
+  // simulator's default 60 s drive without navigation: 0.050 % and 0.056°/100 m this way, 2.4 %
+  // and 1.7°/100 m with a 29 m climb when arcs count as planes — a ring that crosses a wall or
+  // the ground moves with the sensor (nearer the wall, lower on it), and matching it to the map's
+  // older arc pulls the sensor up or back.
+  double line_max_planarity = 0.05;
   double convergence = 1e-4;  // |Δξ| that ends the iterations
   bool deskew = true;
   // Fewer points than this after downsampling: the sweep is not registered.

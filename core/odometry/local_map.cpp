@@ -83,6 +83,7 @@ void LocalMap::add(std::span<const Eigen::Vector3d> points) {
     voxel.fitted = voxel.count;
     const auto plane = fit(v);
     voxel.thinness = plane ? static_cast<float>(plane->thinness) : 0.0F;
+    voxel.planarity = plane ? static_cast<float>(plane->planarity) : 0.0F;
     if (plane) voxel.normal = plane->normal.cast<float>();
   }
 }
@@ -145,7 +146,7 @@ std::optional<LocalMap::Neighbour> LocalMap::nearest(const Eigen::Vector3d& q, d
             if (d2 < best) {
               best = d2;
               out = Neighbour{n.cast<double>() * size + pts[k].cast<double>(), d2, voxels_[v].normal,
-                              voxels_[v].thinness};
+                              voxels_[v].thinness, voxels_[v].planarity};
             }
           }
         }

@@ -55,6 +55,7 @@ class LocalMap {
     // fewer than 5 points, no plane).
     Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
     float thinness = 0.0F;
+    float planarity = 0.0F;
   };
   // The map point nearest `q` within `max_distance_m` (searched in q's voxel and the 26 around
   // it, so at most one voxel away); nothing when none is that near.
@@ -76,6 +77,7 @@ class LocalMap {
     std::uint32_t fitted = 0;  // the count its plane was fitted at
     Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
     float thinness = 0.0F;
+    float planarity = 0.0F;
   };
   static constexpr std::uint32_t kEmpty = 0xffffffffU;
 

@@ -37,6 +37,17 @@ void NavigatedSource::degrade(SensorBatch& batch) {
   degrade_to_gnss(batch.nav_ahead, config_.gnss_from_ins, ins_period_ns_);
 }
 
+std::string NavigatedSource::missing_navigation() {
+  if (inner_.size() == 0 || requested_ == NavigationMode::kAuto || requested_ == NavigationMode::kLidar) return {};
+  SensorBatch first = inner_.read(0);
+  degrade(first);
+  std::vector<NavSample> samples = first.nav;
+  samples.insert(samples.end(), first.nav_ahead.begin(), first.nav_ahead.end());
+  std::string missing;
+  resolve_navigation(requested_, survey_navigation(samples), missing);
+  return missing.empty() ? missing : "--navigation " + std::string(to_string(requested_)) + ": " + missing;
+}
+
 void NavigatedSource::resolve(const SensorBatch& first) {
   std::vector<NavSample> samples = first.nav;
   samples.insert(samples.end(), first.nav_ahead.begin(), first.nav_ahead.end());

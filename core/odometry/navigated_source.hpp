@@ -33,6 +33,10 @@ class NavigatedSource final : public BatchSource {
   std::shared_ptr<const RigCalibration> rig() const override { return inner_.rig(); }
   const Diagnostics& diagnostics() const override { return inner_.diagnostics(); }
 
+  // For a log (all its batches there): reads its first batch and says what the requested mode
+  // lacks ("" when nothing), before any work — so a command can refuse at once (exit 2).
+  std::string missing_navigation();
+
   // The mode the first batch resolved `auto` to (the requested one before any batch).
   NavigationMode mode() const { return resolved_.value_or(requested_); }
   NavigatorCounts counts() const { return navigator_ ? navigator_->counts() : NavigatorCounts{}; }

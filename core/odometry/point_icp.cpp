@@ -23,7 +23,9 @@ IcpResult register_to_map(const std::vector<Eigen::Vector3d>& source, const Loca
       const auto nn = map.nearest(q, options.max_distance_m);
       if (!nn) continue;
       const Eigen::Vector3d r = q - nn->point;
-      if (static_cast<double>(nn->thinness) >= options.plane_min_thinness) {
+      const bool thin = static_cast<double>(nn->thinness) >= options.plane_min_thinness;
+      if (thin && static_cast<double>(nn->planarity) < options.line_max_planarity) continue;
+      if (thin) {
         // r = nᵀ(q − p): J = [nᵀ  (q × n)ᵀ] under T ← exp(δ)·T, δ = (t, ω).
         const Eigen::Vector3d n = nn->normal.cast<double>();
         const double e = n.dot(r);

@@ -23,6 +23,8 @@ struct IcpOptions {
   int max_iterations = 60;
   double convergence = 1e-4;
   double plane_min_thinness = 0.7;  // above 1: point-to-point everywhere (KISS-ICP's)
+  // A thin voxel less planar than this is a line (one ring's arc): no correspondence at all.
+  double line_max_planarity = -1.0;
 };
 
 struct IcpResult {

@@ -7,13 +7,10 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "core/geometry/pose.hpp"
+
 namespace terrascope::odometry {
 namespace {
-
-Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.axis() * aa.angle();
-}
 
 Eigen::Isometry3d interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double s) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -287,12 +284,17 @@ void PoseFusion::solve() {
       const Eigen::MatrixXd info = (w * sig.cwiseInverse().cwiseAbs2()).asDiagonal();
       add_term({f.node}, residual, info);
     }
-    // Attitudes: the world-frame rotation error; x, y tilt, z heading.
+    // Attitudes: roll, pitch and heading (OXTS angles) against the measured ones, each only where
+    // it was measured — so a course, which says nothing of the tilt, pulls on the heading alone.
     for (const TiedAttitude& t : attitudes_) {
       const Node& node = nodes_[t.node];
+      const Eigen::Vector3d measured = oxts_from_attitude(t.a.R_world_imu);
       const auto residual = [&](const std::vector<Vector6d>& d) -> Eigen::VectorXd {
         const Eigen::Matrix3d R = (node.T_world * exp_se3(d[0])).linear() * t.R_node_lidar * T_lidar_imu_.linear();
-        return log_so3(R * t.a.R_world_imu.transpose());
+        const Eigen::Vector3d e = oxts_from_attitude(R) - measured;
+        Eigen::VectorXd r(3);
+        for (int k = 0; k < 3; ++k) r[k] = std::remainder(e[k], 2.0 * std::numbers::pi);
+        return r;
       };
       Eigen::Vector3d inv_var = Eigen::Vector3d::Zero();
       if (t.a.tilt) inv_var.head<2>().setConstant(1.0 / (t.a.sigma_tilt_rad * t.a.sigma_tilt_rad));
