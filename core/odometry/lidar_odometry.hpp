@@ -39,11 +39,9 @@ struct OdometryConfig {
   double min_motion_m = 0.1;
   double min_threshold_m = 0.1;  // σ never below this: a still robot learns no threshold of 0
   int max_iterations = 500;
-  // Point-to-plane where the map's voxel is this thin (point_icp.hpp). Thin, not planar: a voxel
-  // of ground crossed by one ring's arc counts as a plane too. Measured on the simulator's 60 s
-  // drive without navigation: 2.4 % and 1.7°/100 m this way; 3.4 % and 5.6°/100 m when only
-  // voxels planar ≥ 0.1 count; point-to-point everywhere (KISS-ICP's) 59 % — the simulated
-  // rings, exact and on open ground, move with the sensor and hold it back.
+  // Point-to-plane where the map's voxel is this thin (point_icp.hpp) and not a line (below).
+  // Point-to-point everywhere (KISS-ICP's) measured 59 % on the simulator's default drive: the
+  // simulated rings, exact and on open ground, move with the sensor and hold it back.
   double plane_min_thinness = 0.7;
   // A thin voxel less planar than this is one ring's arc (a line): no correspondence. The
   // simulator's default 60 s drive without navigation: 0.050 % and 0.056°/100 m this way, 2.4 %
