@@ -106,16 +106,6 @@ std::unique_ptr<BatchSource> open_source(const BuildArgs& args, std::optional<In
   return open_log(*kind, args.input, SourceOptions{.load_images = !args.no_color});
 }
 
-TrajectoryEntry trajectory_entry(const BatchReport& r) {
-  TrajectoryEntry e{.index = r.index, .stamp_ns = r.stamp_ns, .T_world_lidar = r.registration.T_world_lidar,
-                    .why_not = {}, .placed_by = to_string(r.source.placement.by)};
-  if (r.registration.rejected) {
-    e.T_world_lidar.reset();
-    e.why_not = std::string(to_string(r.registration.rejection));
-  }
-  return e;
-}
-
 void sample_memory(BuildSummary& summary, const BatchReport* report) {
   if (const auto rss = resident_set_bytes()) {
     summary.rss_mb.emplace_back(summary.log_duration_s, static_cast<double>(*rss) / 1e6);
@@ -175,22 +165,18 @@ int run_build(const BuildArgs& args) {
 
 int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode mode,
                       const std::function<void(const BatchReport&)>& also) {
-  BatchSource* source = &source_ref;
   const fs::path out_dir(args.out_dir);
-  // LiDAR odometry in front of the pipeline: the batches come placed by it.
-  std::optional<odometry::NavigatedSource> navigated;
-  {
-    // Always in front: with an INS (auto, ins) it hands the batches on untouched.
-    odometry::NavigatorConfig navigator;
-    navigator.gnss_from_ins = args.gnss_from_ins;
-    navigator.gnss_from_ins.seed = args.seed;
-    navigated.emplace(source_ref, args.navigation, navigator);
-    source = &*navigated;
-    if (mode == SourceMode::kLog) {
-      if (const std::string missing = navigated->missing_navigation(); !missing.empty()) {
-        std::fprintf(stderr, "build: %s\n", missing.c_str());
-        return 2;
-      }
+  // LiDAR odometry in front of the pipeline; with an INS (auto, ins) it hands the batches on
+  // untouched.
+  odometry::NavigatorConfig navigator;
+  navigator.gnss_from_ins = args.gnss_from_ins;
+  navigator.gnss_from_ins.seed = args.seed;
+  odometry::NavigatedSource navigated(source_ref, args.navigation, navigator);
+  BatchSource* source = &navigated;
+  if (mode == SourceMode::kLog) {
+    if (const std::string missing = navigated.missing_navigation(); !missing.empty()) {
+      std::fprintf(stderr, "build: %s\n", missing.c_str());
+      return 2;
     }
   }
   std::vector<TrajectoryEntry> trajectory;
@@ -223,7 +209,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
   double next_rss_s = 0.0;
   const PipelineTotals totals = pipeline.run([&](const BatchReport& report) {
     summary.add(report);
-    if (!args.trajectory_path.empty()) trajectory.push_back(trajectory_entry(report));
+    if (!args.trajectory_path.empty()) trajectory.push_back(trajectory_entry(report.registration, report.source.placement.by));
     if (!args.quiet) std::printf("%s\n", format_build_line(report, summary.first_stamp_ns, summary.voxels_registered).c_str());
     if (report.store.durable && !args.quiet) {
       // What a supervisor (or the crash test) may rely on: this batch is in the map file.
@@ -272,18 +258,7 @@ int build_from_source(BatchSource& source_ref, const BuildArgs& args, SourceMode
     }
   }
   std::printf("%s", summary.to_text().c_str());
-  if (navigated && navigated->mode() != odometry::NavigationMode::kIns) {
-    const odometry::NavigatorCounts c = navigated->counts();
-    std::printf("navigation: %s\n", std::string(odometry::to_string(navigated->mode())).c_str());
-    std::printf("odometry: %zu sweeps, %zu registered (%zu degenerate), %zu with too few points, %zu failed, "
-                "%zu out of time order\n",
-                c.sweeps, c.registered, c.degenerate, c.too_few_points, c.failed, c.time_not_increasing);
-    if (navigated->mode() == odometry::NavigationMode::kFused) {
-      const odometry::FusionCounts f = navigated->fusion_counts();
-      std::printf("fusion: %zu fixes, %zu accepted, %zu rejected, %zu resyncs; %zu attitudes\n", f.fixes,
-                  f.fixes_accepted, f.fixes_rejected, f.resyncs, f.attitudes);
-    }
-  }
+  std::printf("%s", navigated.summary().c_str());
   if (!args.trajectory_path.empty()) {
     const auto& world = pipeline.registration().world();
     write_tum_trajectory(args.trajectory_path, world ? std::optional<Geodetic>(world->anchor()) : std::nullopt, trajectory);

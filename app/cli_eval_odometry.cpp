@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -84,12 +83,6 @@ int run_eval_odometry(const EvalOdometryArgs& args) {
     // The odometry's anchor frame into the simulator's world.
     const Eigen::Vector3d origin = world.to_enu(source.world()->anchor());
     for (Eigen::Isometry3d& T : estimated) T.translation() += origin;
-  }
-  if (std::getenv("TERRASCOPE_EVAL_TRACE") != nullptr) {
-    for (std::size_t i = 0; i < estimated.size(); i += 10) {
-      const Eigen::Vector3d e = estimated[i].translation(), t = truth[i].translation();
-      std::printf("trace %zu est %.2f %.2f %.2f truth %.2f %.2f %.2f\n", i, e.x(), e.y(), e.z(), t.x(), t.y(), t.z());
-    }
   }
   const OdometryScores s = score_odometry(estimated, truth);
   // Speed: the estimated and the true distance over each second.

@@ -56,10 +56,8 @@ int run_register(const RegisterArgs& args) {
   }
 
   // LiDAR odometry in front of registration when --navigation asks (or auto finds no INS).
-  std::optional<odometry::NavigatedSource> navigated;
-  navigated.emplace(*source, args.navigation);
-  BatchSource* placed = &*navigated;
-  if (const std::string missing = navigated->missing_navigation(); !missing.empty()) {
+  odometry::NavigatedSource navigated(*source, args.navigation);
+  if (const std::string missing = navigated.missing_navigation(); !missing.empty()) {
     std::fprintf(stderr, "register: %s\n", missing.c_str());
     return 2;
   }
@@ -67,20 +65,14 @@ int run_register(const RegisterArgs& args) {
   options.keep_trajectory = !args.trajectory_path.empty();
   if (args.voxel_size_m > 0.0) apply_grid(GridConfig{.voxel_size_m = args.voxel_size_m}, options.registration);
   options.keep_voxels = !args.ply_path.empty();
-  const auto result = run_registration(*placed, options, [&](const BatchLine& line) {
+  const auto result = run_registration(navigated, options, [&](const BatchLine& line) {
     if (!args.quiet) std::printf("%s\n", format_batch_line(line).c_str());
   });
 
   for (const std::string& m : source->diagnostics().messages()) std::fprintf(stderr, "warning: %s\n", m.c_str());
   std::printf("%s", result.summary.to_text().c_str());
 
-  if (navigated && navigated->mode() != odometry::NavigationMode::kIns) {
-    const odometry::NavigatorCounts c = navigated->counts();
-    std::printf("navigation: %s; odometry: %zu sweeps, %zu registered (%zu degenerate), %zu with too few points, "
-                "%zu failed, %zu out of time order\n",
-                std::string(odometry::to_string(navigated->mode())).c_str(), c.sweeps, c.registered, c.degenerate,
-                c.too_few_points, c.failed, c.time_not_increasing);
-  }
+  std::printf("%s", navigated.summary().c_str());
   if (!args.trajectory_path.empty()) {
     write_tum_trajectory(args.trajectory_path, result.anchor, result.trajectory);
     std::printf("wrote %s\n", args.trajectory_path.c_str());

@@ -8,6 +8,16 @@
 
 namespace terrascope {
 
+TrajectoryEntry trajectory_entry(const RegistrationStats& r, PlacedBy placed_by) {
+  TrajectoryEntry e{.index = r.index, .stamp_ns = r.stamp_ns, .T_world_lidar = r.T_world_lidar, .why_not = {},
+                    .placed_by = to_string(placed_by)};
+  if (r.rejected) {
+    e.T_world_lidar.reset();
+    e.why_not = std::string(to_string(r.rejection));
+  }
+  return e;
+}
+
 void write_tum_trajectory(const std::filesystem::path& path, const std::optional<Geodetic>& anchor,
                           const std::vector<TrajectoryEntry>& entries) {
   std::ofstream out(path, std::ios::trunc);

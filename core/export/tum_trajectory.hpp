@@ -16,6 +16,8 @@
 #include <Eigen/Geometry>
 
 #include "core/geometry/geodesy.hpp"
+#include "core/sensors/sensor_batch.hpp"
+#include "core/terrain/registration.hpp"
 
 namespace terrascope {
 
@@ -26,6 +28,10 @@ struct TrajectoryEntry {
   std::string why_not;       // for one not mapped: why (a rejection, no pose)
   std::string placed_by;     // "ins", "lidar", "fused": what placed it
 };
+
+// A batch's entry: its pose as registration placed it (none when it rejected the batch, with
+// the rejection as the reason) and what placed it.
+TrajectoryEntry trajectory_entry(const RegistrationStats& registration, PlacedBy placed_by);
 
 // Writes the file; IoError naming it when it cannot be written whole. `anchor` empty: no sweep
 // was placed (the file then holds only its `#` lines).

@@ -5,6 +5,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "core/base/hash_mix.hpp"
+
 #include "core/odometry/point_icp.hpp"
 
 namespace terrascope::odometry {
@@ -43,12 +45,10 @@ std::vector<Eigen::Vector3d> voxel_downsample(std::span<const Eigen::Vector3d> p
   std::vector<std::uint64_t> table(size, 0);  // 0: empty; keys are stored + 1
   const double inv = 1.0 / voxel_m;
   for (const Eigen::Vector3d& p : points) {
-    const Eigen::Vector3d f = (p * inv).array().floor();
-    if (!f.allFinite() || f.cwiseAbs().maxCoeff() >= double(1 << 20)) continue;
-    const auto part = [](double v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) + (1 << 20)) & 0x1fffffULL; };
-    const std::uint64_t key = (part(f.x()) | (part(f.y()) << 21) | (part(f.z()) << 42)) + 1;
-    std::uint64_t h = key * 0x9e3779b97f4a7c15ULL;
-    for (std::uint64_t slot = (h >> 20) & mask;; slot = (slot + 1) & mask) {
+    const auto index = voxel_index(p, inv);
+    if (!index) continue;
+    const std::uint64_t key = pack_voxel(*index) + 1;
+    for (std::uint64_t slot = mix64(key) & mask;; slot = (slot + 1) & mask) {
       if (table[slot] == key) break;
       if (table[slot] == 0) {
         table[slot] = key;

@@ -21,15 +21,19 @@ LocalMap::LocalMap(const LocalMapConfig& config)
   rebuild_table(1024);
 }
 
-std::optional<Eigen::Vector3i> LocalMap::index_of(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d f = (p * inverse_voxel_).array().floor();
+std::optional<Eigen::Vector3i> voxel_index(const Eigen::Vector3d& p, double inverse_voxel) {
+  const Eigen::Vector3d f = (p * inverse_voxel).array().floor();
   if (!f.allFinite() || f.cwiseAbs().maxCoeff() >= kReach) return std::nullopt;
   return f.cast<int>();
 }
 
-std::uint64_t LocalMap::pack(const Eigen::Vector3i& i) {
+std::uint64_t pack_voxel(const Eigen::Vector3i& i) {
   const auto part = [](int v) { return static_cast<std::uint64_t>(v + kReach) & 0x1fffffULL; };
   return part(i.x()) | (part(i.y()) << 21) | (part(i.z()) << 42);
+}
+
+std::optional<Eigen::Vector3i> LocalMap::index_of(const Eigen::Vector3d& p) const {
+  return voxel_index(p, inverse_voxel_);
 }
 
 std::uint32_t LocalMap::find(std::uint64_t key) const {
@@ -59,7 +63,7 @@ void LocalMap::add(std::span<const Eigen::Vector3d> points) {
   for (const Eigen::Vector3d& p : points) {
     const auto index = index_of(p);
     if (!index) continue;
-    const std::uint64_t key = pack(*index);
+    const std::uint64_t key = pack_voxel(*index);
     std::uint32_t v = find(key);
     if (v == kEmpty) {
       // Keep the table at most half full: probes stay short.
@@ -137,7 +141,7 @@ std::optional<LocalMap::Neighbour> LocalMap::nearest(const Eigen::Vector3d& q, d
           const double gx = gap(dx, 0), gy = gap(dy, 1), gz = gap(dz, 2);
           if (gx * gx + gy * gy + gz * gz >= best) continue;
           const Eigen::Vector3i n = *index + Eigen::Vector3i(dx, dy, dz);
-          const std::uint32_t v = find(pack(n));
+          const std::uint32_t v = find(pack_voxel(n));
           if (v == kEmpty) continue;
           const Eigen::Vector3f rel = (q - n.cast<double>() * size).cast<float>();
           const Eigen::Vector3f* pts = points_of(v);
@@ -159,7 +163,7 @@ std::optional<LocalMap::Neighbour> LocalMap::nearest(const Eigen::Vector3d& q, d
 std::optional<LocalPlane> LocalMap::plane_at(const Eigen::Vector3d& q) const {
   const auto index = index_of(q);
   if (!index) return std::nullopt;
-  const std::uint32_t v = find(pack(*index));
+  const std::uint32_t v = find(pack_voxel(*index));
   if (v == kEmpty) return std::nullopt;
   return fit(v);
 }

@@ -37,6 +37,11 @@ struct LocalPlane {
   double thinness = 0.0;
 };
 
+// The voxel p lies in on a grid of 1/inverse_voxel metres; nothing when p is not finite or lies
+// beyond ±2^20 voxels. And that index packed into 63 bits (21 a coordinate), for hash tables.
+std::optional<Eigen::Vector3i> voxel_index(const Eigen::Vector3d& p, double inverse_voxel);
+std::uint64_t pack_voxel(const Eigen::Vector3i& i);
+
 class LocalMap {
  public:
   explicit LocalMap(const LocalMapConfig& config = {});
@@ -82,7 +87,6 @@ class LocalMap {
   static constexpr std::uint32_t kEmpty = 0xffffffffU;
 
   std::optional<Eigen::Vector3i> index_of(const Eigen::Vector3d& p) const;
-  static std::uint64_t pack(const Eigen::Vector3i& i);
   std::uint32_t find(std::uint64_t key) const;  // the voxel's slot in voxels_, or kEmpty
   void insert_slot(std::uint64_t key, std::uint32_t voxel);
   void rebuild_table(std::size_t capacity);

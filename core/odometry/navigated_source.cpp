@@ -1,8 +1,9 @@
 #include "core/odometry/navigated_source.hpp"
 
-#include "core/base/error.hpp"
-
 #include <algorithm>
+#include <cstdio>
+
+#include "core/base/error.hpp"
 
 namespace terrascope::odometry {
 
@@ -37,26 +38,49 @@ void NavigatedSource::degrade(SensorBatch& batch) {
   degrade_to_gnss(batch.nav_ahead, config_.gnss_from_ins, ins_period_ns_);
 }
 
+NavigationMode NavigatedSource::resolve_for(const SensorBatch& first, std::string& missing) const {
+  missing.clear();
+  // Whatever the first batch holds, an INS turned into fixes is GNSS: auto fuses it.
+  if (requested_ == NavigationMode::kAuto && config_.gnss_from_ins.rate_hz > 0.0) return NavigationMode::kFused;
+  std::vector<NavSample> samples = first.nav;
+  samples.insert(samples.end(), first.nav_ahead.begin(), first.nav_ahead.end());
+  const NavigationMode m = resolve_navigation(requested_, survey_navigation(samples), missing);
+  if (!missing.empty()) missing = "--navigation " + std::string(to_string(requested_)) + ": " + missing;
+  return m;
+}
+
 std::string NavigatedSource::missing_navigation() {
   if (inner_.size() == 0 || requested_ == NavigationMode::kAuto || requested_ == NavigationMode::kLidar) return {};
   SensorBatch first = inner_.read(0);
   degrade(first);
-  std::vector<NavSample> samples = first.nav;
-  samples.insert(samples.end(), first.nav_ahead.begin(), first.nav_ahead.end());
   std::string missing;
-  resolve_navigation(requested_, survey_navigation(samples), missing);
-  return missing.empty() ? missing : "--navigation " + std::string(to_string(requested_)) + ": " + missing;
+  resolve_for(first, missing);
+  return missing;
+}
+
+std::string NavigatedSource::summary() const {
+  if (!navigator_) return {};
+  const NavigatorCounts c = navigator_->counts();
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "navigation: %s; odometry: %zu sweeps, %zu registered (%zu degenerate), %zu with too few points, "
+                "%zu failed, %zu out of time order\n",
+                std::string(to_string(mode())).c_str(), c.sweeps, c.registered, c.degenerate, c.too_few_points,
+                c.failed, c.time_not_increasing);
+  std::string out = buf;
+  if (mode() == NavigationMode::kFused) {
+    const FusionCounts f = navigator_->fusion_counts();
+    std::snprintf(buf, sizeof buf, "fusion: %zu fixes, %zu accepted, %zu rejected, %zu resyncs; %zu attitudes\n",
+                  f.fixes, f.fixes_accepted, f.fixes_rejected, f.resyncs, f.attitudes);
+    out += buf;
+  }
+  return out;
 }
 
 void NavigatedSource::resolve(const SensorBatch& first) {
-  std::vector<NavSample> samples = first.nav;
-  samples.insert(samples.end(), first.nav_ahead.begin(), first.nav_ahead.end());
   std::string missing;
-  // Whatever the first batch holds, an INS turned into fixes is GNSS: auto fuses it.
-  const NavigationMode m = requested_ == NavigationMode::kAuto && config_.gnss_from_ins.rate_hz > 0.0
-                               ? NavigationMode::kFused
-                               : resolve_navigation(requested_, survey_navigation(samples), missing);
-  if (!missing.empty()) throw ConfigError("--navigation " + std::string(to_string(requested_)) + ": " + missing);
+  const NavigationMode m = resolve_for(first, missing);
+  if (!missing.empty()) throw ConfigError(missing);
   resolved_ = m;
   if (m != NavigationMode::kIns) {
     NavigatorConfig c = config_;
@@ -77,7 +101,7 @@ void NavigatedSource::place(SensorBatch& batch, std::size_t i) {
     batch.placement = kept_[i].placement;
     return;
   }
-  placements_.push_back(navigator_->navigate(batch));
+  navigator_->navigate(batch);
   kept_.resize(i);  // batches a live source skipped keep no poses
   kept_.push_back(Kept{batch.nav, batch.placement});
 }

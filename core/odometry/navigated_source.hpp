@@ -43,10 +43,12 @@ class NavigatedSource final : public BatchSource {
   FusionCounts fusion_counts() const { return navigator_ ? navigator_->fusion_counts() : FusionCounts{}; }
   // The odometry's world frame (its anchor), once the first batch has set it.
   std::optional<LocalTangentPlane> world() const { return navigator_ ? navigator_->world() : std::nullopt; }
-  // Each batch's placement, in batch order, as far as the odometry has run.
-  const std::vector<Placement>& placements() const { return placements_; }
+  // What the odometry did, as lines for a command's summary ("" while it has not run).
+  std::string summary() const;
 
  private:
+  // The mode `first` resolves the requested one to; `missing` what it lacks ("" when nothing).
+  NavigationMode resolve_for(const SensorBatch& first, std::string& missing) const;
   void resolve(const SensorBatch& first);
   static bool has_fix(const SensorBatch& b);
   std::optional<NavSample> first_fix_ahead();
@@ -66,7 +68,6 @@ class NavigatedSource final : public BatchSource {
   };
   std::vector<Kept> kept_;  // by batch index
   std::int64_t ins_period_ns_ = 0;  // the INS's sample spacing, for --gnss-from-ins
-  std::vector<Placement> placements_;
 };
 
 }  // namespace terrascope::odometry

@@ -33,22 +33,12 @@ std::string_view to_string(NavigationMode m) {
   return "?";
 }
 
-std::optional<NavigationMode> parse_navigation_mode(std::string_view text) {
-  for (const NavigationMode m : {NavigationMode::kAuto, NavigationMode::kIns, NavigationMode::kLidar, NavigationMode::kFused}) {
-    if (text == to_string(m)) return m;
-  }
-  return std::nullopt;
-}
-
 NavigationSurvey survey_navigation(std::span<const NavSample> samples) {
   NavigationSurvey s;
   s.samples = samples.size();
   s.full_pose_rate_hz = rate_hz(samples, [](const NavSample& n) { return has_full_pose(n); });
   s.position_samples = static_cast<std::size_t>(std::count_if(
       samples.begin(), samples.end(), [](const NavSample& n) { return (n.content & nav_content::kHorizontal) != 0; }));
-  s.position_rate_hz = rate_hz(samples, [](const NavSample& n) { return (n.content & nav_content::kHorizontal) != 0; });
-  s.altitude = std::any_of(samples.begin(), samples.end(), [](const NavSample& n) { return (n.content & nav_content::kAltitude) != 0; });
-  s.course = std::any_of(samples.begin(), samples.end(), [](const NavSample& n) { return (n.content & nav_content::kCourse) != 0; });
   return s;
 }
 

@@ -16,18 +16,12 @@ namespace terrascope::odometry {
 enum class NavigationMode : std::uint8_t { kAuto, kIns, kLidar, kFused };
 
 std::string_view to_string(NavigationMode m);
-// "auto", "ins", "lidar", "fused"; nothing for anything else.
-std::optional<NavigationMode> parse_navigation_mode(std::string_view text);
-inline constexpr std::string_view kNavigationModes = "auto, ins, lidar or fused";
 
 // What a source's navigation measures, from a stretch of its samples.
 struct NavigationSurvey {
   std::size_t samples = 0;
   double full_pose_rate_hz = 0.0;  // samples with position, altitude and attitude
   std::size_t position_samples = 0;  // samples with at least a horizontal position
-  double position_rate_hz = 0.0;
-  bool altitude = false;
-  bool course = false;
 };
 NavigationSurvey survey_navigation(std::span<const NavSample> samples);
 

@@ -36,7 +36,6 @@ OdometryNavigator::Anchor OdometryNavigator::set_anchor(const SensorBatch& batch
   Anchor out;
   Eigen::Isometry3d T_world_imu = Eigen::Isometry3d::Identity();
   bool placed = false;
-  bool heading = false;
   // The INS's pose at the sweep, interpolated between its samples around it.
   std::vector<NavSample> full;
   std::copy_if(samples.begin(), samples.end(), std::back_inserter(full), [](const NavSample& n) { return has_full_pose(n); });
@@ -48,7 +47,7 @@ OdometryNavigator::Anchor OdometryNavigator::set_anchor(const SensorBatch& batch
       anchor = around.to_geodetic(T->translation());
       T_world_imu.linear() = T->linear();  // the frames' axes differ by micro-radians over metres
       placed = true;
-      heading = true;
+      out.heading = true;
       out.position_sigma_m = 0.5;
     }
   }
@@ -61,7 +60,7 @@ OdometryNavigator::Anchor OdometryNavigator::set_anchor(const SensorBatch& batch
     const bool tilt = (n.content & nav_content::kTilt) != 0;
     const bool yaw = (n.content & (nav_content::kHeading | nav_content::kCourse)) != 0;
     T_world_imu.linear() = attitude_from_oxts(tilt ? n.roll_rad : 0.0, tilt ? n.pitch_rad : 0.0, yaw ? n.yaw_rad : 0.0);
-    heading = yaw;
+    out.heading = yaw;
     // The fix's own σ, and however far the robot can have gone between the fix and the sweep.
     const double dt_s = std::abs(static_cast<double>(n.stamp_ns - t0)) * 1e-9;
     out.position_sigma_m = std::max(n.pos_accuracy_m > 0.0 ? n.pos_accuracy_m : config_.default_fix_sigma_m, 0.5) +
@@ -69,14 +68,17 @@ OdometryNavigator::Anchor OdometryNavigator::set_anchor(const SensorBatch& batch
   }
   world_.emplace(anchor);
   odometry_.emplace(config_.odometry, T_world_imu * T_imu_lidar_);
-  out.heading = heading;
   return out;
 }
 
 void OdometryNavigator::feed_fusion(const SensorBatch& batch) {
+  // A sample stamped far after the sweep (a forged or broken stamp) would make every genuine one
+  // after it look already fed: it goes to the fusion, which refuses and counts it, but does not
+  // move the mark.
+  const std::int64_t ahead = batch.stamp_ns + static_cast<std::int64_t>(config_.fusion.max_ahead_s * 1e9);
   for (const NavSample& n : batch.nav) {
     if (last_fed_ns_ && n.stamp_ns <= *last_fed_ns_) continue;  // batches' samples overlap
-    last_fed_ns_ = n.stamp_ns;
+    if (n.stamp_ns <= ahead) last_fed_ns_ = n.stamp_ns;
     if ((n.content & nav_content::kHorizontal) != 0) {
       GnssFix fix;
       fix.stamp_ns = n.stamp_ns;

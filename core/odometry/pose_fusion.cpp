@@ -95,16 +95,19 @@ void PoseFusion::add_sweep(std::int64_t stamp_ns, const Eigen::Isometry3d& T_odo
   tie_pending();
 }
 
+bool PoseFusion::may_wait(std::int64_t stamp_ns, std::size_t waiting) const {
+  // A measurement far ahead of the odometry would hold every later one behind it (and, as the
+  // newest, make them all "not newer"): refused; and the queue is bounded.
+  const auto ahead = static_cast<std::int64_t>(config_.max_ahead_s * 1e9);
+  if (!sweeps_.empty() && stamp_ns > sweeps_.back().stamp_ns + ahead) return false;
+  return waiting < kMaxWaiting;
+}
+
 void PoseFusion::add_fix(const GnssFix& fix) {
   ++counts_.fixes;
-  if (!fix.position_m.allFinite() || !std::isfinite(fix.sigma_h_m)) {
+  const bool finite = fix.position_m.allFinite() && std::isfinite(fix.sigma_h_m) && std::isfinite(fix.sigma_v_m);
+  if (!finite || (last_fix_ns_ && fix.stamp_ns <= *last_fix_ns_) || !may_wait(fix.stamp_ns, pending_fixes_.size())) {
     ++counts_.fixes_rejected;
-    verdicts_.push_back(FixVerdict::kNotFinite);
-    return;
-  }
-  if (last_fix_ns_ && fix.stamp_ns <= *last_fix_ns_) {
-    ++counts_.fixes_rejected;
-    verdicts_.push_back(FixVerdict::kNotNewer);
     return;
   }
   last_fix_ns_ = fix.stamp_ns;
@@ -113,7 +116,11 @@ void PoseFusion::add_fix(const GnssFix& fix) {
 }
 
 void PoseFusion::add_attitude(const AttitudeMeasurement& a) {
-  if (!a.R_world_imu.allFinite()) return;
+  if (!a.R_world_imu.allFinite() || (last_attitude_ns_ && a.stamp_ns <= *last_attitude_ns_) ||
+      !may_wait(a.stamp_ns, pending_attitudes_.size())) {
+    return;
+  }
+  last_attitude_ns_ = a.stamp_ns;
   pending_attitudes_.push_back(a);
   tie_pending();
 }
@@ -143,13 +150,11 @@ void PoseFusion::tie_pending() {
     while (node + 1 < nodes_.size() && nodes_[node + 1].stamp_ns <= fix.stamp_ns) ++node;
     const auto T_odom_fix = odometry_at(fix.stamp_ns);
     if (!T_odom_fix) {
-      ++counts_.fixes_rejected;
-      verdicts_.push_back(FixVerdict::kNotNewer);  // older than the window's odometry
+      ++counts_.fixes_rejected;  // older than the window's odometry
       continue;
     }
     const Eigen::Isometry3d T_node_lidar = nodes_[node].T_odom.inverse() * *T_odom_fix;
     const FixVerdict v = judge(fix, T_node_lidar, node);
-    verdicts_.push_back(v);
     if (v == FixVerdict::kGlitch) {
       ++counts_.fixes_rejected;
       continue;

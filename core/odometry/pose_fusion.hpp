@@ -47,6 +47,8 @@ struct FusionConfig {
   double course_sigma_rad = 0.1;   // a GPS course as the heading
   double course_min_speed_mps = 2.0;
   int iterations = 4;
+  // Fixes and attitudes later than this after the newest sweep are refused.
+  double max_ahead_s = 5.0;
 };
 
 struct GnssFix {
@@ -66,12 +68,12 @@ struct AttitudeMeasurement {
   double sigma_heading_rad = 0.02;
 };
 
-enum class FixVerdict : std::uint8_t { kAccepted, kResynced, kGlitch, kNotFinite, kNotNewer, kWaiting };
+enum class FixVerdict : std::uint8_t { kAccepted, kResynced, kGlitch };
 
 struct FusionCounts {
   std::size_t fixes = 0;
   std::size_t fixes_accepted = 0;
-  std::size_t fixes_rejected = 0;  // glitches, non-finite, not newer
+  std::size_t fixes_rejected = 0;  // glitches, non-finite, not newer, too far ahead
   std::size_t resyncs = 0;
   std::size_t attitudes = 0;
   std::size_t solves = 0;
@@ -90,7 +92,8 @@ class PoseFusion {
   // (odometry frame, unit) when the sweep was degenerate along it.
   void add_sweep(std::int64_t stamp_ns, const Eigen::Isometry3d& T_odom_lidar,
                  const std::optional<Eigen::Vector3d>& weak_direction);
-  // Measurements; those after the last sweep wait for the odometry to reach them.
+  // Measurements, each source's in time order; those after the last sweep wait for the odometry
+  // to reach them (up to max_ahead_s after it: later ones are refused).
   void add_fix(const GnssFix& fix);
   void add_attitude(const AttitudeMeasurement& a);
 
@@ -98,7 +101,6 @@ class PoseFusion {
   Eigen::Isometry3d pose() const;
   double horizontal_sigma_m() const { return sigma_h_; }
   const FusionCounts& counts() const { return counts_; }
-  const std::vector<FixVerdict>& verdicts() const { return verdicts_; }  // every fix's, in order
 
  private:
   struct Sweep {
@@ -126,6 +128,7 @@ class PoseFusion {
 
   std::optional<Eigen::Isometry3d> odometry_at(std::int64_t stamp_ns) const;
   void tie_pending();
+  bool may_wait(std::int64_t stamp_ns, std::size_t waiting) const;
   FixVerdict judge(const GnssFix& fix, const Eigen::Isometry3d& T_node_lidar, std::size_t node);
   void add_node(const Sweep& s);
   void pop_oldest();
@@ -144,6 +147,8 @@ class PoseFusion {
   Eigen::Isometry3d prior_T_ = Eigen::Isometry3d::Identity();  // the oldest node's prior
   Matrix6d prior_information_ = Matrix6d::Identity();
   std::optional<std::int64_t> last_fix_ns_;
+  std::optional<std::int64_t> last_attitude_ns_;
+  static constexpr std::size_t kMaxWaiting = 1024;  // measurements waiting for the odometry
   int rejected_in_a_row_ = 0;
   bool heading_known_ = false;
   double anchor_sigma_m_ = 2.0;
@@ -151,7 +156,6 @@ class PoseFusion {
   std::optional<Matrix6d> second_covariance_;  // the second oldest node's marginal, from the last solve
   double sigma_h_ = 0.0;
   FusionCounts counts_;
-  std::vector<FixVerdict> verdicts_;
 };
 
 }  // namespace terrascope::odometry

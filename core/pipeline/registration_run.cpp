@@ -15,15 +15,7 @@ RegistrationRunResult run_registration(BatchSource& source, const RegistrationRu
     result.summary.add(r, first_stamp);
     if (on_batch) on_batch(result.summary.batches.back());
     if (options.keep_voxels) result.voxels.insert(result.voxels.end(), r.voxels.begin(), r.voxels.end());
-    if (options.keep_trajectory) {
-      TrajectoryEntry e{.index = r.index, .stamp_ns = r.stamp_ns, .T_world_lidar = r.T_world_lidar, .why_not = {},
-                        .placed_by = to_string(batch.placement.by)};
-      if (r.rejected) {
-        e.T_world_lidar.reset();
-        e.why_not = std::string(to_string(r.rejection));
-      }
-      result.trajectory.push_back(std::move(e));
-    }
+    if (options.keep_trajectory) result.trajectory.push_back(trajectory_entry(r, batch.placement.by));
   }
   if (registration.world()) result.anchor = registration.world()->anchor();
   result.summary.warnings = source.diagnostics().total() + registration.nav_rejected();

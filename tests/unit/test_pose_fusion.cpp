@@ -130,6 +130,25 @@ TEST(PoseFusion, RefusesFixesFarAwayNotFiniteOrOutOfOrder) {
   EXPECT_LT(r.worst_second_half, 3.0);
 }
 
+// A fix stamped an hour ahead (a forged or broken clock) is refused; it neither holds the later
+// genuine fixes behind it nor makes them "not newer": all 60 are taken.
+TEST(PoseFusion, AFixFarInTheFutureDoesNotStopTheGenuineOnes) {
+  const auto truth = truth_drive(600);
+  const auto none = [](std::size_t) { return false; };
+  const FusionRun r = run_fusion(truth, none, [&](PoseFusion& f, std::size_t k, std::int64_t t) {
+    if (k != 100) return;
+    GnssFix future;
+    future.stamp_ns = t + 3'600'000'000'000;
+    future.position_m = truth[k].translation();
+    future.sigma_h_m = 2.0;
+    f.add_fix(future);
+  });
+  EXPECT_EQ(r.counts.fixes, 61U);
+  EXPECT_EQ(r.counts.fixes_rejected, 1U);
+  EXPECT_EQ(r.counts.fixes_accepted, 60U);
+  EXPECT_LT(r.worst_second_half, 3.0);
+}
+
 // A permanent offset (the fixes move 30 m east and stay there, as after a datum change): the
 // first five are glitches, then the fusion resyncs and follows them.
 TEST(PoseFusion, APermanentOffsetIsAResyncNotAnEndlessGlitch) {
